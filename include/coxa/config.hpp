@@ -1,0 +1,111 @@
+// The run configuration: typed, validated, loaded from a versioned TOML file (schema = 1)
+// plus `--set section.key=value` overrides, and written back resolved into every output.
+// Every key, its unit and its valid range are documented in docs/config.md.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace coxa {
+
+enum class SpringModel { kawai, normal };     // "kawai" = normal + two shear springs
+enum class PelvisDofs { all, translation };   // which pelvis DOFs are free
+enum class LoadPreset { seed, seed_as_printed, orthoload_ols, custom };
+enum class PruneUpdate { reassemble, subtract };  // how pruning changes K (same answer)
+
+std::string to_string(SpringModel v);
+std::string to_string(PelvisDofs v);
+std::string to_string(LoadPreset v);
+std::string to_string(PruneUpdate v);
+
+struct MaterialConfig {
+  double youngs_modulus_mpa = 15.0;        // E of the cartilage layer, (0, 1e4]
+  double poisson_ratio = 0.45;             // nu, [0, 0.5)
+  std::optional<double> thickness_mm;      // empty = "measured" per triangle; else constant > 0
+  double fallback_thickness_mm = 4.0;      // used when a model carries no measured thickness
+};
+
+struct SpringsConfig {
+  SpringModel model = SpringModel::kawai;
+};
+
+struct LoadConfig {
+  LoadPreset preset = LoadPreset::seed;
+  double body_mass_kg = 60.0;                      // (0, 500]
+  std::optional<double> multiple_of_body_weight;   // overrides the preset's multiple; > 0
+  // Direction of the force applied to the pelvis, hip frame (lateral, anterior, superior);
+  // required for "custom", overrides the preset's direction otherwise. Normalised on use.
+  std::optional<Eigen::Vector3d> direction;
+  std::optional<Eigen::Vector3d> point_mm;  // empty = "head_center"; else hip-frame point
+};
+
+struct DofsConfig {
+  PelvisDofs pelvis = PelvisDofs::all;
+};
+
+struct SegmentationConfig {
+  double bone_threshold_hu = 200.0;  // [-1000, 3000]
+};
+
+struct JointSurfaceConfig {
+  double target_edge_mm = 2.0;          // (0, 20]
+  double max_gap_mm = 6.0;              // triangles farther from the head are not springs, (0, 50]
+  double max_normal_angle_deg = 60.0;   // spring normal vs direction to head centre, (0, 90]
+};
+
+struct OsteotomyConfig {
+  std::string cut = "sphere";                  // "sphere" | "plane" | "cylinder"
+  double radius_mm = 20.0;                     // seed: 40 mm diameter as printed, (0, 200]
+  std::optional<Eigen::Vector3d> center_mm;    // empty = "acetabulum" (inscribed sphere)
+};
+
+struct GridRange {
+  double start_deg, stop_deg, step_deg;  // inclusive range, step > 0
+};
+
+struct SweepConfig {
+  GridRange anterior_deg{-10.0, 40.0, 5.0};
+  GridRange lateral_deg{-10.0, 40.0, 5.0};
+  std::optional<double> lce_deg_max;   // coverage constraint on the optimum
+  double zone_margin_pct = 10.0;       // low-pressure zone: within this % of the optimum
+};
+
+struct SolverConfig {
+  int max_iterations = 100;               // active-set iterations, [1, 100000]
+  PruneUpdate update = PruneUpdate::reassemble;
+  // Smallest allowed ratio of the weakest to the strongest stiffness of the contact (see
+  // docs/physics.md, "zero-stiffness modes"); below it a solve reports zero_stiffness_mode.
+  double zero_mode_ratio = 1e-6;          // (0, 1)
+};
+
+struct Config {
+  int schema = 1;
+  MaterialConfig material;
+  SpringsConfig springs;
+  LoadConfig load;
+  DofsConfig dofs;
+  SegmentationConfig segmentation;
+  JointSurfaceConfig joint_surface;
+  OsteotomyConfig osteotomy;
+  SweepConfig sweep;
+  SolverConfig solver;
+};
+
+// Loads `file` (if given) over the defaults, then applies each "section.key=value" override
+// (value in TOML syntax: 0.4, "normal", [0, 0, -1]; a bare word is taken as a string).
+// Throws ConfigError naming the key, the value and what was expected for: unreadable file,
+// TOML syntax error, unknown section or key, wrong type, NaN/inf, out-of-range value,
+// schema other than 1.
+Config load_config(const std::optional<std::filesystem::path>& file,
+                   const std::vector<std::string>& overrides);
+
+// Checks every range; throws ConfigError on the first violation.
+void validate(const Config& config);
+
+// The resolved config as a TOML document (all keys, defaults included); round-trips through
+// load_config.
+std::string to_toml(const Config& config);
+
+}  // namespace coxa

@@ -1,0 +1,86 @@
+// Contact pressure of one pose: assemble the RBSM stiffness, solve, prune springs in tension
+// with an active-set loop (physics.md section 3) until no active spring is in tension and no
+// inactive one would be compressed.
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coxa/config.hpp"
+#include "coxa/joint_model.hpp"
+
+namespace coxa {
+
+// Per-solve outcome. Stored as an integer enum in HDF5 with the names as an attribute; the
+// numbers are part of the file format and never change meaning.
+enum class SolveStatus : std::int32_t {
+  ok = 0,
+  no_contact = 1,           // every spring went into tension: the load pulls the joint apart
+  zero_stiffness_mode = 2,  // the contact cannot resist some motion (e.g. normal springs on a
+                            // sphere with rotations free): the answer would be arbitrary
+  singular = 3,             // the stiffness matrix could not be factored
+  not_converged = 4,        // the active set still changed after solver.max_iterations
+  cycling = 5,              // the active set returned to an earlier state
+  no_springs = 6,           // the pose has no candidate triangle at all
+};
+std::string to_string(SolveStatus s);
+// "0:ok,1:no_contact,..." — the attribute stored beside every status dataset.
+std::string solve_status_names();
+
+// The resolved mechanical parameters of one analysis.
+struct MechanicsParams {
+  double youngs_modulus_mpa = 15.0;
+  double poisson_ratio = 0.45;
+  std::optional<double> constant_thickness_mm;  // empty: the model's per-triangle thickness
+  SpringModel springs = SpringModel::kawai;
+  PelvisDofs dofs = PelvisDofs::all;
+  Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
+  Eigen::Vector3d force_point_mm{0, 0, 0};  // its point of application, hip frame
+  int max_iterations = 100;
+  PruneUpdate update = PruneUpdate::reassemble;
+  double zero_mode_ratio = 1e-6;
+};
+
+// The load of physics.md section 4 resolved to a vector: preset or custom, body weight.
+struct ResolvedLoad {
+  std::string preset;
+  double magnitude_n = 0;
+  Eigen::Vector3d direction{0, 0, 0};  // unit, hip frame (lateral, anterior, superior)
+  Eigen::Vector3d force_n{0, 0, 0};
+  Eigen::Vector3d point_mm{0, 0, 0};
+  std::string point_description;  // "head_center" or "custom"
+};
+ResolvedLoad resolve_load(const LoadConfig& load, const JointModel& model);
+
+// Builds MechanicsParams from a validated config and a model (load resolved as above).
+MechanicsParams mechanics_params(const Config& config, const JointModel& model);
+
+struct ContactResult {
+  SolveStatus status = SolveStatus::ok;
+  int iterations = 0;              // active-set passes (solves)
+  std::string message;             // why, when status != ok
+
+  // Per triangle (size = model.surface.size()). Compression positive.
+  std::vector<double> pressure_mpa;   // normal stress sigma_n at the centroid (0 if inactive)
+  std::vector<double> shear_x_mpa;    // shear stress along local t1 (0 if inactive)
+  std::vector<double> shear_y_mpa;    // shear stress along local t2
+  std::vector<std::uint8_t> active;   // 1 = spring in compression, kept
+
+  // Pelvis displacement at the reference point G: [u (mm), theta (rad)].
+  Eigen::Matrix<double, 6, 1> displacement = Eigen::Matrix<double, 6, 1>::Zero();
+
+  double peak_pressure_mpa = 0;
+  double mean_pressure_mpa = 0;       // area-weighted over the contact area
+  double contact_area_mm2 = 0;        // area of active triangles
+  Eigen::Vector3d contact_force_n{0, 0, 0};  // force transmitted to the femoral head
+  double equilibrium_residual = 0;    // |load - transmitted wrench| / |load| (dimensionless)
+  double stiffness_ratio = 0;         // weakest/strongest stiffness of the final contact
+};
+
+// Solves one pose. Never throws for a physically bad pose: the status says what happened.
+// Throws ConfigError for invalid parameters (nu >= 0.5, E <= 0, thickness <= 0, NaN).
+ContactResult solve_contact(const JointModel& model, const MechanicsParams& params);
+
+}  // namespace coxa

@@ -1,0 +1,56 @@
+// The two-body joint model of the RBSM (physics.md section 1): the femur (fixed) and the
+// pelvis (6 DOF at its reference point), connected by springs on the joint-surface triangles.
+// All positions are in the hip frame (physics.md section 6): origin at the femoral head
+// centre, x lateral, y anterior, z superior, mm; a left hip is mirrored into this right-hip
+// convention and hip_to_patient maps back to the patient (LPS) coordinates of the input.
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products throughout the mechanics
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace coxa {
+
+enum class Side { right, left };
+std::string to_string(Side side);
+Side side_from_string(const std::string& text);  // "left" | "right", else ConfigError
+
+// The joint-surface triangles: the springs of the model.
+struct JointSurface {
+  std::vector<Eigen::Vector3d> vertices_mm;            // hip frame
+  std::vector<std::array<std::int32_t, 3>> triangles;  // vertex indices
+  std::vector<Eigen::Vector3d> normal;  // unit spring normal, pointing toward the femoral head
+  std::vector<double> area_mm2;
+  std::vector<double> thickness_mm;  // joint-space thickness h (cartilage layers), > 0
+
+  std::size_t size() const { return triangles.size(); }
+  Eigen::Vector3d vertex(std::size_t tri, int corner) const {
+    return vertices_mm[static_cast<std::size_t>(triangles[tri][corner])];
+  }
+  Eigen::Vector3d centroid(std::size_t tri) const {
+    return (vertex(tri, 0) + vertex(tri, 1) + vertex(tri, 2)) / 3.0;
+  }
+  // Local frame rows (t1, t2, n): t1 along the first edge, orthogonalised against n.
+  void local_frame(std::size_t tri, Eigen::Vector3d& t1, Eigen::Vector3d& t2) const;
+};
+
+struct JointModel {
+  JointSurface surface;
+  Eigen::Vector3d head_center_mm{0, 0, 0};   // femoral head centre (hip frame origin)
+  double head_radius_mm = 0.0;
+  Eigen::Vector3d pelvis_reference_mm{0, 0, 0};  // G: where the pelvis DOFs are defined
+  Side side = Side::right;
+  // 4x4 homogeneous map from hip-frame mm to patient LPS mm (det -1 for a mirrored left hip).
+  Eigen::Matrix4d hip_to_patient = Eigen::Matrix4d::Identity();
+  std::string frame_source = "patient_axes";  // how the hip frame was built
+  std::string source_description;  // e.g. "meshes: a.stl + sphere", never patient identity
+
+  // Throws InputError if the model is inconsistent: array sizes differ, an index is out of
+  // range, a value is not finite, an area is <= 0 or differs from the vertices' by more than
+  // 1e-9 relative, a thickness is <= 0, or a normal is not unit length (1e-9).
+  void validate() const;
+};
+
+}  // namespace coxa

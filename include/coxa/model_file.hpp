@@ -1,0 +1,39 @@
+// model.h5 and result files (interface.md "HDF5 layout").
+#pragma once
+#include <filesystem>
+#include <string>
+
+#include "coxa/contact_solver.hpp"
+#include "coxa/hdf5_file.hpp"
+#include "coxa/joint_model.hpp"
+
+namespace coxa {
+
+// Root attributes every coxa file carries: coxa_version, schema_version (1), created_utc
+// (ISO 8601), config_toml (the resolved config), backend, device, command.
+struct FileProvenance {
+  std::string config_toml;
+  std::string backend = "cpu";
+  std::string device = "cpu";
+  std::string command;  // e.g. "analyze"
+};
+void write_provenance(h5::File& file, const FileProvenance& provenance);
+
+// Writes /model: joint_surface/{vertices (n,3) mm, triangles (m,3), normals (m,3), area_mm2,
+// thickness_mm}, head_center_mm (3), head_radius_mm, pelvis_reference_mm (3), side (string),
+// hip_frame (4,4) = hip_to_patient, attributes frame_source and source.
+void write_model(h5::File& file, const JointModel& model);
+
+// Reads /model back; InputError (exit 3) naming the file and what is missing or wrong, and
+// model.validate() is run on the result.
+JointModel read_model(const h5::File& file);
+
+// Writes /analysis for one pose: pressure_mpa, shear_x_mpa, shear_y_mpa, active (m),
+// displacement (6: mm, mm, mm, rad, rad, rad), peak_pressure_mpa, mean_pressure_mpa,
+// contact_area_mm2, contact_force_n (3), equilibrium_residual, iterations, status (int with
+// attribute "names"), plus the resolved load (load_n (3), load_point_mm (3), attr preset),
+// and the pose angles anterior_deg / lateral_deg.
+void write_analysis(h5::File& file, const ContactResult& result, const ResolvedLoad& load,
+                    double anterior_deg, double lateral_deg);
+
+}  // namespace coxa

@@ -1,0 +1,33 @@
+# coxa_core: everything but the command-line front end, one folder per stage.
+file(GLOB COXA_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/mechanics/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+if(COXA_WITH_CUDA)
+  list(FILTER COXA_CORE_SOURCES EXCLUDE REGEX ".*_stub\\.cpp$")
+endif()
+
+add_library(coxa_core STATIC ${COXA_CORE_SOURCES})
+target_include_directories(coxa_core PUBLIC ${PROJECT_SOURCE_DIR}/include
+                                     PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
+target_link_libraries(coxa_core PUBLIC Eigen3::Eigen fmt::fmt spdlog::spdlog Threads::Threads
+                                PRIVATE ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
+target_compile_definitions(coxa_core PUBLIC COXA_VERSION="${PROJECT_VERSION}"
+                                            $<$<BOOL:${COXA_WITH_CUDA}>:COXA_WITH_CUDA=1>
+                                     PRIVATE ${HDF5_DEFINITIONS})
+target_compile_options(coxa_core PRIVATE -Wall -Wextra -Wpedantic)
+if(COXA_NATIVE)
+  target_compile_options(coxa_core PUBLIC -march=native)
+endif()
+
+file(GLOB COXA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(coxa ${COXA_CLI_SOURCES})
+target_include_directories(coxa PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coxa PRIVATE coxa_core CLI11::CLI11)
+if(COXA_WITH_CUDA)
+  target_link_libraries(coxa PRIVATE coxa_cuda)
+endif()
+target_compile_options(coxa PRIVATE -Wall -Wextra)
+set_target_properties(coxa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

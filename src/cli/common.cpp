@@ -1,0 +1,36 @@
+#include "cli/common.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+
+namespace coxa::cli {
+
+void add_global_options(CLI::App& app, GlobalOptions& o) {
+  app.add_option("--config", o.config_file, "TOML config file (schema = 1); see docs/config.md");
+  app.add_option("--set", o.overrides,
+                 "Override one config key, section.key=value (repeatable, beats --config)");
+  app.add_flag("--json", o.json, "Print a machine-readable summary on stdout (logs go to stderr)");
+  app.add_flag("--quiet", o.quiet, "Only warnings and errors on stderr");
+  app.add_option("--threads", o.threads, "CPU threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+}
+
+void setup_logging(const GlobalOptions& o) {
+  auto logger = spdlog::stderr_color_mt("coxa");
+  logger->set_pattern("[%H:%M:%S] %^%l%$: %v");
+  logger->set_level(o.quiet || o.json ? spdlog::level::warn : spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+Config resolve_config(const GlobalOptions& o) {
+  std::optional<std::filesystem::path> file;
+  if (!o.config_file.empty()) file = o.config_file;
+  return load_config(file, o.overrides);
+}
+
+void print_json(const GlobalOptions& o, const std::string& json) {
+  if (o.json) std::cout << json << std::endl;
+}
+
+}  // namespace coxa::cli

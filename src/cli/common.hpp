@@ -1,0 +1,31 @@
+// What every coxa command shares: the global options, logging, config resolution.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coxa/config.hpp"
+
+namespace coxa::cli {
+
+struct GlobalOptions {
+  std::string config_file;
+  std::vector<std::string> overrides;  // --set section.key=value
+  bool json = false;
+  bool quiet = false;
+  int threads = 0;  // 0 = all cores
+};
+
+// Adds --config, --set, --json, --quiet, --threads to a (sub)command.
+void add_global_options(CLI::App& app, GlobalOptions& options);
+
+// Logging to stderr: info by default, warnings only with --quiet or --json.
+void setup_logging(const GlobalOptions& options);
+
+Config resolve_config(const GlobalOptions& options);
+
+// Prints the --json summary (stdout) or nothing.
+void print_json(const GlobalOptions& options, const std::string& json);
+
+}  // namespace coxa::cli

@@ -1,0 +1,185 @@
+// Range checks of a Config. Every test is written so that NaN fails it (`!(lo < x)` rather
+// than `x <= lo`), because a Config built in code never went through the parser's finiteness
+// check.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <optional>
+#include <string>
+
+#include "config/config_detail.hpp"
+#include "coxa/config.hpp"
+#include "coxa/error.hpp"
+
+namespace coxa {
+namespace {
+
+using config_detail::format_double;
+using config_detail::Origins;
+
+struct Bound {
+  double value;
+  bool inclusive;
+};
+
+class Checker {
+ public:
+  explicit Checker(const Origins* origins) : origins_(origins) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& message) const {
+    std::string prefix;
+    if (origins_ != nullptr) {
+      if (auto it = origins_->find(key); it != origins_->end()) prefix = it->second + ": ";
+    }
+    throw ConfigError(prefix + message);
+  }
+
+  // key = "section.name"; the message spells the range with the bare name, e.g.
+  // "expected 0 < youngs_modulus_mpa <= 10000".
+  void range(const std::string& key, double v, std::optional<Bound> lo, std::optional<Bound> hi,
+             const std::string& note = "") const {
+    const bool lo_ok =
+        std::isfinite(v) && (!lo || (lo->inclusive ? v >= lo->value : v > lo->value));
+    const bool hi_ok = !hi || (hi->inclusive ? v <= hi->value : v < hi->value);
+    if (lo_ok && hi_ok) return;
+    const std::string name = key.substr(key.find('.') + 1);
+    std::string expected;
+    if (lo && !hi) {  // "0 < x" reads oddly with no upper end: say "x > 0 (finite)"
+      expected = name + (lo->inclusive ? " >= " : " > ") + format_number(lo->value) + " (finite)";
+    } else {
+      if (lo) expected += format_number(lo->value) + (lo->inclusive ? " <= " : " < ");
+      expected += name;
+      if (hi) expected += (hi->inclusive ? " <= " : " < ") + format_number(hi->value);
+    }
+    std::string message =
+        fmt::format("{} = {} is out of range: expected {}", key, format_number(v), expected);
+    if (!note.empty()) message += " (" + note + ")";
+    fail(key, message);
+  }
+
+  static std::string format_number(double v) { return fmt::format("{}", v); }
+
+ private:
+  const Origins* origins_;
+};
+
+constexpr Bound incl(double v) { return {v, true}; }
+constexpr Bound excl(double v) { return {v, false}; }
+
+std::string vec3_text(const Eigen::Vector3d& v) {
+  return fmt::format("[{}, {}, {}]", v.x(), v.y(), v.z());
+}
+
+void check_point(const Checker& check, const std::string& key, const Eigen::Vector3d& v,
+                 const std::string& what) {
+  if (!v.allFinite()) {
+    check.fail(key, fmt::format("{} = {} is invalid: expected {}", key, vec3_text(v), what));
+  }
+}
+
+void check_grid(const Checker& check, const std::string& key, const GridRange& g) {
+  const bool ok = g.start_deg >= -90.0 && g.start_deg <= 90.0 && g.stop_deg >= -90.0 &&
+                  g.stop_deg <= 90.0 && g.stop_deg >= g.start_deg && g.step_deg > 0.0 &&
+                  g.step_deg <= 90.0;
+  if (ok) return;
+  check.fail(key, fmt::format("{} = [{}, {}, {}] is invalid: expected [start, stop, step] in "
+                              "degrees with -90 <= start <= stop <= 90 and 0 < step <= 90",
+                              key, g.start_deg, g.stop_deg, g.step_deg));
+}
+
+void check_material(const Checker& check, const MaterialConfig& m) {
+  check.range("material.youngs_modulus_mpa", m.youngs_modulus_mpa, excl(0), incl(1e4));
+  check.range("material.poisson_ratio", m.poisson_ratio, incl(0), excl(0.5),
+              "nu must be below 0.5: at 0.5 or above the cartilage layer would be "
+              "incompressible and its normal spring stiffness infinite");
+  if (m.thickness_mm) {
+    if (!(*m.thickness_mm > 0.0 && std::isfinite(*m.thickness_mm))) {
+      check.fail("material.thickness",
+                 fmt::format("material.thickness = {} is out of range: expected \"measured\" "
+                             "or a finite thickness in mm > 0",
+                             *m.thickness_mm));
+    }
+  }
+  check.range("material.fallback_thickness_mm", m.fallback_thickness_mm, excl(0), std::nullopt);
+}
+
+void check_load(const Checker& check, const LoadConfig& l) {
+  check.range("load.body_mass_kg", l.body_mass_kg, excl(0), incl(500));
+  if (l.multiple_of_body_weight) {
+    check.range("load.multiple_of_body_weight", *l.multiple_of_body_weight, excl(0), incl(20));
+  }
+  if (l.direction) {
+    const Eigen::Vector3d& d = *l.direction;
+    if (!d.allFinite() || (d.array() == 0.0).all()) {
+      check.fail("load.direction",
+                 fmt::format("load.direction = {} is invalid: expected 3 finite numbers "
+                             "[lateral, anterior, superior], not all zero",
+                             vec3_text(d)));
+    }
+  }
+  if (l.point_mm) {
+    check_point(check, "load.point", *l.point_mm,
+                "\"head_center\" or 3 finite numbers [x, y, z] in mm (hip frame)");
+  }
+  if (l.preset == LoadPreset::custom && (!l.multiple_of_body_weight || !l.direction)) {
+    std::string missing;
+    if (!l.multiple_of_body_weight) missing = "load.multiple_of_body_weight";
+    if (!l.direction) missing += std::string(missing.empty() ? "" : " and ") + "load.direction";
+    check.fail("load.preset",
+               "load.preset = \"custom\" requires both load.multiple_of_body_weight and "
+               "load.direction; missing: " +
+                   missing);
+  }
+}
+
+void check_osteotomy(const Checker& check, const OsteotomyConfig& o) {
+  if (o.cut != "sphere" && o.cut != "plane" && o.cut != "cylinder") {
+    check.fail("osteotomy.cut",
+               fmt::format("osteotomy.cut = \"{}\" is not valid: expected one of \"sphere\", "
+                           "\"plane\", \"cylinder\"",
+                           o.cut));
+  }
+  check.range("osteotomy.radius_mm", o.radius_mm, excl(0), incl(200));
+  if (o.center_mm) {
+    check_point(check, "osteotomy.center", *o.center_mm,
+                "\"acetabulum\" or 3 finite numbers [x, y, z] in mm (hip frame)");
+  }
+}
+
+void check_sweep(const Checker& check, const SweepConfig& s) {
+  check_grid(check, "sweep.anterior_deg", s.anterior_deg);
+  check_grid(check, "sweep.lateral_deg", s.lateral_deg);
+  if (s.lce_deg_max) check.range("sweep.lce_deg_max", *s.lce_deg_max, excl(0), excl(90));
+  check.range("sweep.zone_margin_pct", s.zone_margin_pct, excl(0), incl(100));
+}
+
+}  // namespace
+
+namespace config_detail {
+
+void validate_with_origins(const Config& c, const Origins* origins) {
+  const Checker check(origins);
+  if (c.schema != 1) {
+    check.fail("schema", fmt::format("schema = {} is not supported: this version of coxa reads "
+                                     "schema = 1",
+                                     c.schema));
+  }
+  check_material(check, c.material);
+  check_load(check, c.load);
+  check.range("segmentation.bone_threshold_hu", c.segmentation.bone_threshold_hu, incl(-1000),
+              incl(3000));
+  check.range("joint_surface.target_edge_mm", c.joint_surface.target_edge_mm, excl(0), incl(20));
+  check.range("joint_surface.max_gap_mm", c.joint_surface.max_gap_mm, excl(0), incl(50));
+  check.range("joint_surface.max_normal_angle_deg", c.joint_surface.max_normal_angle_deg, excl(0),
+              incl(90));
+  check_osteotomy(check, c.osteotomy);
+  check_sweep(check, c.sweep);
+  check.range("solver.max_iterations", c.solver.max_iterations, incl(1), incl(100000));
+  check.range("solver.zero_mode_ratio", c.solver.zero_mode_ratio, excl(0), excl(1));
+}
+
+}  // namespace config_detail
+
+void validate(const Config& config) { config_detail::validate_with_origins(config, nullptr); }
+
+}  // namespace coxa

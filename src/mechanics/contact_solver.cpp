@@ -1,0 +1,238 @@
+// The active-set contact solve of one pose (physics.md section 3).
+//
+// Start with every spring active; solve K_active U = F; deactivate active springs in tension
+// and re-activate inactive springs that the new displacement would compress; repeat until the
+// set is unchanged. Unlike the seed's remove-only loop this reaches the true unilateral
+// solution (no removed spring would be compressed). Cycling (a set seen before) and the
+// iteration cap are reported as statuses, as are a separating load and zero-stiffness modes.
+#include "coxa/contact_solver.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <unordered_set>
+
+#include "coxa/detail/cholesky.hpp"
+#include "coxa/detail/packed_sym6.hpp"
+#include "mechanics/element_table.hpp"
+#include "mechanics/stiffness_check.hpp"
+
+namespace coxa {
+
+std::string to_string(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::ok: return "ok";
+    case SolveStatus::no_contact: return "no_contact";
+    case SolveStatus::zero_stiffness_mode: return "zero_stiffness_mode";
+    case SolveStatus::singular: return "singular";
+    case SolveStatus::not_converged: return "not_converged";
+    case SolveStatus::cycling: return "cycling";
+    case SolveStatus::no_springs: return "no_springs";
+  }
+  return "unknown";
+}
+
+std::string solve_status_names() {
+  std::string out;
+  for (int i = 0; i <= static_cast<int>(SolveStatus::no_springs); ++i) {
+    if (i) out += ",";
+    out += fmt::format("{}:{}", i, to_string(static_cast<SolveStatus>(i)));
+  }
+  return out;
+}
+
+namespace {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using mechanics::ElementTable;
+
+// Assembles the packed stiffness of the active springs.
+void assemble(const ElementTable& t, const std::vector<std::uint8_t>& active, double* k) {
+  std::fill(k, k + detail::packed6_size, 0.0);
+  for (std::size_t e = 0; e < active.size(); ++e) {
+    if (!active[e]) continue;
+    const double* ke = t.stiffness[e].data();
+    for (int i = 0; i < detail::packed6_size; ++i) k[i] += ke[i];
+  }
+}
+
+// Adds sign * K_e to k for every spring whose state differs between `from` and `to`.
+void update_by_difference(const ElementTable& t, const std::vector<std::uint8_t>& from,
+                          const std::vector<std::uint8_t>& to, double* k) {
+  for (std::size_t e = 0; e < from.size(); ++e) {
+    if (from[e] == to[e]) continue;
+    const double sign = to[e] ? 1.0 : -1.0;
+    const double* ke = t.stiffness[e].data();
+    for (int i = 0; i < detail::packed6_size; ++i) k[i] += sign * ke[i];
+  }
+}
+
+// Solves the n x n leading block of packed k for the load wrench; false if not SPD.
+bool solve_dofs(const double* packed, int n, const Vec6& load, Vec6& u) {
+  double full6[36];
+  detail::unpack_sym(packed, 6, full6);
+  double a[36];
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) a[i * n + j] = full6[i * 6 + j];
+  if (!detail::cholesky_factor(a, n)) return false;
+  double b[6];
+  for (int i = 0; i < n; ++i) b[i] = load[i];
+  detail::cholesky_solve(a, n, b);
+  u.setZero();
+  for (int i = 0; i < n; ++i) u[i] = b[i];
+  return std::isfinite(u.squaredNorm());
+}
+
+// Normal relative displacement at every centroid: n . (u + theta x r), mm (> 0: compression).
+void normal_gaps(const JointSurface& s, const ElementTable& t, const Vec6& u,
+                 std::vector<double>& delta_n) {
+  const Eigen::Vector3d tr = u.head<3>(), th = u.tail<3>();
+  for (std::size_t e = 0; e < s.size(); ++e)
+    delta_n[e] = s.normal[e].dot(tr + th.cross(t.centroid_offset[e]));
+}
+
+struct SetHash {
+  std::size_t operator()(const std::vector<std::uint8_t>& v) const {
+    return std::hash<std::string_view>()(
+        std::string_view(reinterpret_cast<const char*>(v.data()), v.size()));
+  }
+};
+
+void fill_outputs(const JointModel& model, const ElementTable& t, const MechanicsParams& p,
+                  const Vec6& load, const double* k_packed, ContactResult& r) {
+  const JointSurface& s = model.surface;
+  const Eigen::Vector3d tr = r.displacement.head<3>(), th = r.displacement.tail<3>();
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+  double area = 0.0, weighted = 0.0, peak = 0.0;
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    if (!r.active[e]) continue;
+    Eigen::Vector3d t1, t2;
+    s.local_frame(e, t1, t2);
+    const Eigen::Vector3d up = tr + th.cross(t.centroid_offset[e]);
+    // delta is linear over a flat triangle, so centroid values are triangle means and these
+    // stresses times the area are the exact spring forces.
+    r.pressure_mpa[e] = t.kn[e] * s.normal[e].dot(up);
+    r.shear_x_mpa[e] = t.ks[e] * t1.dot(up);
+    r.shear_y_mpa[e] = t.ks[e] * t2.dot(up);
+    force += s.area_mm2[e] *
+             (r.pressure_mpa[e] * s.normal[e] + r.shear_x_mpa[e] * t1 + r.shear_y_mpa[e] * t2);
+    area += s.area_mm2[e];
+    weighted += s.area_mm2[e] * r.pressure_mpa[e];
+    peak = std::max(peak, r.pressure_mpa[e]);
+  }
+  r.contact_force_n = force;
+  r.contact_area_mm2 = area;
+  r.mean_pressure_mpa = area > 0 ? weighted / area : 0.0;
+  r.peak_pressure_mpa = peak;
+  const double f = p.force_n.norm();
+  double residual = f > 0 ? (force - p.force_n).norm() / f : 0.0;
+  if (p.dofs == PelvisDofs::all) {
+    // Moment balance about G through the exact element stiffnesses (the moment of the linear
+    // traction field is quadratic, so the centroid values alone would not be exact).
+    double full[36];
+    detail::unpack_sym(k_packed, 6, full);
+    const Eigen::Matrix<double, 6, 6> k =
+        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
+    const Vec6 wrench = k * r.displacement;
+    double length = 0.0;
+    for (std::size_t e = 0; e < s.size(); ++e) length = std::max(length, t.centroid_offset[e].norm());
+    const double scale = f * std::max(length, 1.0);
+    if (scale > 0) residual = std::max(residual, (wrench.tail<3>() - load.tail<3>()).norm() / scale);
+  }
+  r.equilibrium_residual = residual;
+}
+
+}  // namespace
+
+ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
+  mechanics::check_params(p);
+  const JointSurface& s = model.surface;
+  const std::size_t m = s.size();
+  ContactResult r;
+  r.pressure_mpa.assign(m, 0.0);
+  r.shear_x_mpa.assign(m, 0.0);
+  r.shear_y_mpa.assign(m, 0.0);
+  r.active.assign(m, 0);
+  if (m == 0) {
+    r.status = SolveStatus::no_springs;
+    r.message = "the joint surface has no triangles";
+    return r;
+  }
+  const ElementTable table = mechanics::build_element_table(model, p);
+  const int n = p.dofs == PelvisDofs::all ? 6 : 3;
+  Vec6 load;
+  load.head<3>() = p.force_n;
+  load.tail<3>() = (p.force_point_mm - model.pelvis_reference_mm).cross(p.force_n);
+
+  std::vector<std::uint8_t> active(m, 1), next(m, 0);
+  std::vector<double> delta_n(m, 0.0);
+  std::unordered_set<std::vector<std::uint8_t>, SetHash> seen;
+  double k[detail::packed6_size];
+  assemble(table, active, k);
+  Vec6 u = Vec6::Zero();
+  bool converged = false;
+  for (int it = 1; it <= p.max_iterations; ++it) {
+    r.iterations = it;
+    seen.insert(active);
+    r.stiffness_ratio = mechanics::stiffness_ratio(model, table, active, p.dofs);
+    if (r.stiffness_ratio < p.zero_mode_ratio) {
+      r.status = SolveStatus::zero_stiffness_mode;
+      r.message = fmt::format(
+          "the contact cannot resist {} (stiffness ratio {:.3g} < solver.zero_mode_ratio {:.3g});"
+          " with normal-only springs on a spherical joint use dofs.pelvis = \"translation\" or "
+          "springs.model = \"kawai\"",
+          n == 6 ? "a rotation or translation" : "a translation", r.stiffness_ratio,
+          p.zero_mode_ratio);
+      return r;
+    }
+    if (!solve_dofs(k, n, load, u)) {
+      r.status = SolveStatus::singular;
+      r.message = fmt::format("the stiffness matrix of {} active springs is not positive definite",
+                              std::count(active.begin(), active.end(), 1));
+      return r;
+    }
+    normal_gaps(s, table, u, delta_n);
+    // A small hysteresis keeps rounding noise at an exactly unloaded spring from flipping it.
+    double scale = 0.0;
+    for (double d : delta_n) scale = std::max(scale, std::abs(d));
+    const double eps = 1e-12 * scale;
+    std::size_t n_active = 0;
+    for (std::size_t e = 0; e < m; ++e) {
+      next[e] = active[e] ? (delta_n[e] >= -eps) : (delta_n[e] > eps);
+      n_active += next[e];
+    }
+    if (n_active == 0) {
+      r.status = SolveStatus::no_contact;
+      r.message = "every spring is in tension: the load pulls the joint apart";
+      return r;
+    }
+    if (next == active) {
+      converged = true;
+      break;
+    }
+    if (seen.count(next)) {
+      r.status = SolveStatus::cycling;
+      r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
+      return r;
+    }
+    if (p.update == PruneUpdate::subtract)
+      update_by_difference(table, active, next, k);  // the seed's way: subtract K_e
+    else
+      assemble(table, next, k);
+    active.swap(next);
+  }
+  if (!converged) {
+    r.status = SolveStatus::not_converged;
+    r.message = fmt::format("the active set still changed after {} passes (solver.max_iterations)",
+                            p.max_iterations);
+    return r;
+  }
+  r.active = active;
+  r.displacement = u;
+  fill_outputs(model, table, p, load, k, r);
+  return r;
+}
+
+}  // namespace coxa

@@ -1,0 +1,85 @@
+// The joint load of physics.md section 4, resolved from a preset or a custom vector.
+//
+// Convention: the vector is the force APPLIED TO THE PELVIS (the femur is fixed), in the hip
+// frame (x lateral, y anterior, z superior). With the femur fixed, that force equals the hip
+// contact force acting ON the femoral head, which Bergmann/OrthoLoad measure as pointing
+// inferior, lateral and posterior. The seed prints "backward 0.11, inward 0.44, downward
+// 0.89"; read as the force on the pelvis, "inward" (medial) would push the pressure pole onto
+// the lateral rim, which contradicts the superomedial contact seen in vivo, so the `seed`
+// preset uses lateral 0.44 (the force on the head from the acetabulum points medially; the
+// seed printed that sign). `seed-as-printed` keeps the medial sign for comparison.
+#include <fmt/format.h>
+
+#include "coxa/contact_solver.hpp"
+#include "coxa/error.hpp"
+#include "coxa/units.hpp"
+
+namespace coxa {
+
+namespace {
+struct Preset {
+  double multiple_of_body_weight;
+  Eigen::Vector3d direction;  // lateral, anterior, superior
+};
+
+Preset preset_values(LoadPreset preset) {
+  switch (preset) {
+    case LoadPreset::seed:
+      return {3.3, Eigen::Vector3d(0.44, -0.11, -0.89)};
+    case LoadPreset::seed_as_printed:
+      return {3.3, Eigen::Vector3d(-0.44, -0.11, -0.89)};
+    case LoadPreset::orthoload_ols:
+      return {2.6, Eigen::Vector3d(0.28, -0.06, -0.96)};
+    case LoadPreset::custom:
+      break;
+  }
+  return {0.0, Eigen::Vector3d::Zero()};
+}
+}  // namespace
+
+ResolvedLoad resolve_load(const LoadConfig& load, const JointModel& model) {
+  ResolvedLoad out;
+  out.preset = to_string(load.preset);
+  Preset p = preset_values(load.preset);
+  if (load.multiple_of_body_weight) p.multiple_of_body_weight = *load.multiple_of_body_weight;
+  if (load.direction) p.direction = *load.direction;
+  if (load.preset == LoadPreset::custom && (!load.multiple_of_body_weight || !load.direction))
+    throw ConfigError(
+        "load.preset = \"custom\" needs load.multiple_of_body_weight and load.direction");
+  const double norm = p.direction.norm();
+  if (!(norm > 0.0) || !p.direction.allFinite())
+    throw ConfigError(fmt::format("load.direction = [{}, {}, {}] has no direction; expected a "
+                                  "finite, non-zero vector",
+                                  p.direction.x(), p.direction.y(), p.direction.z()));
+  if (!(load.body_mass_kg > 0.0))
+    throw ConfigError(fmt::format("load.body_mass_kg = {}; expected > 0", load.body_mass_kg));
+  out.direction = p.direction / norm;
+  out.magnitude_n = p.multiple_of_body_weight * load.body_mass_kg * standard_gravity_m_s2;
+  out.force_n = out.magnitude_n * out.direction;
+  if (load.point_mm) {
+    out.point_mm = *load.point_mm;
+    out.point_description = "custom";
+  } else {
+    out.point_mm = model.head_center_mm;
+    out.point_description = "head_center";
+  }
+  return out;
+}
+
+MechanicsParams mechanics_params(const Config& config, const JointModel& model) {
+  MechanicsParams p;
+  p.youngs_modulus_mpa = config.material.youngs_modulus_mpa;
+  p.poisson_ratio = config.material.poisson_ratio;
+  p.constant_thickness_mm = config.material.thickness_mm;
+  p.springs = config.springs.model;
+  p.dofs = config.dofs.pelvis;
+  const ResolvedLoad load = resolve_load(config.load, model);
+  p.force_n = load.force_n;
+  p.force_point_mm = load.point_mm;
+  p.max_iterations = config.solver.max_iterations;
+  p.update = config.solver.update;
+  p.zero_mode_ratio = config.solver.zero_mode_ratio;
+  return p;
+}
+
+}  // namespace coxa

@@ -1,0 +1,48 @@
+#include "mechanics/stiffness_check.hpp"
+
+#include <Eigen/Dense>
+
+#include "coxa/detail/element_stiffness.hpp"
+#include "coxa/detail/packed_sym6.hpp"
+
+namespace coxa::mechanics {
+
+double stiffness_ratio(const JointModel& model, const ElementTable& table,
+                       const std::vector<std::uint8_t>& active, PelvisDofs dofs) {
+  const JointSurface& s = model.surface;
+  double packed[detail::packed6_size] = {};
+  double area = 0.0;
+  Eigen::Vector3d first_moment = Eigen::Vector3d::Zero();
+  double second_moment = 0.0;
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    if (!active[e]) continue;
+    const Eigen::Vector3d& r = table.check_offset[e];
+    const Eigen::Vector3d& n = s.normal[e];
+    detail::add_point_stiffness({r.x(), r.y(), r.z()}, {n.x(), n.y(), n.z()}, table.kn[e],
+                                table.ks[e], s.area_mm2[e], packed);
+    area += s.area_mm2[e];
+    first_moment += s.area_mm2[e] * r;
+    second_moment += s.area_mm2[e] * r.squaredNorm();
+  }
+  if (!(area > 0.0)) return 0.0;
+  double full[36];
+  detail::unpack_sym(packed, 6, full);
+  const Eigen::Matrix<double, 6, 6> k = Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
+  const Eigen::Matrix3d ktt = k.topLeftCorner<3, 3>();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> tt(ktt);
+  const double tmax = tt.eigenvalues().maxCoeff();
+  if (!(tmax > 0.0)) return 0.0;
+  const double translation_ratio = tt.eigenvalues().minCoeff() / tmax;
+  if (dofs == PelvisDofs::translation || translation_ratio <= 0.0) return translation_ratio;
+  const Eigen::Matrix3d ktr = k.topRightCorner<3, 3>();
+  const Eigen::Matrix3d krr = k.bottomRightCorner<3, 3>();
+  const Eigen::Matrix3d schur = krr - ktr.transpose() * ktt.ldlt().solve(ktr);
+  const Eigen::Vector3d mean = first_moment / area;
+  const double l2 = second_moment / area - mean.squaredNorm();
+  if (!(l2 > 0.0)) return 0.0;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> rr(schur);
+  const double rotation_ratio = rr.eigenvalues().minCoeff() / (tmax * l2);
+  return std::min(translation_ratio, rotation_ratio);
+}
+
+}  // namespace coxa::mechanics

@@ -1,0 +1,32 @@
+// The CPU backend: independent solves spread over all cores with the shared per-pose code.
+#include <fmt/format.h>
+
+#include "coxa/backend.hpp"
+#include "sweep/parallel_for.hpp"
+
+namespace coxa::detail {
+
+namespace {
+class CpuBackend final : public Backend {
+ public:
+  explicit CpuBackend(int threads) : threads_(sweep::resolve_threads(threads)) {}
+  std::string name() const override { return "cpu"; }
+  std::string device() const override { return fmt::format("cpu ({} threads)", threads_); }
+  std::vector<ContactResult> solve_batch(const JointModel& model,
+                                         const std::vector<MechanicsParams>& params) override {
+    std::vector<ContactResult> out(params.size());
+    sweep::parallel_for(params.size(), threads_,
+                        [&](std::size_t i) { out[i] = solve_contact(model, params[i]); });
+    return out;
+  }
+
+ private:
+  int threads_;
+};
+}  // namespace
+
+std::unique_ptr<Backend> make_cpu_backend(int threads) {
+  return std::make_unique<CpuBackend>(threads);
+}
+
+}  // namespace coxa::detail
