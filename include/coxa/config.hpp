@@ -78,6 +78,9 @@ struct SolverConfig {
   // Smallest allowed ratio of the weakest to the strongest stiffness of the contact (see
   // docs/physics.md, "zero-stiffness modes"); below it a solve reports zero_stiffness_mode.
   double zero_mode_ratio = 1e-6;          // (0, 1)
+  // Springs whose normal displacement is within this fraction of the largest |delta_n| are
+  // at the contact boundary and keep their state (ends two-state flip-flops there).
+  double contact_tolerance = 1e-4;        // [0, 0.1]
 };
 
 struct Config {

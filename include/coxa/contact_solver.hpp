@@ -41,6 +41,7 @@ struct MechanicsParams {
   int max_iterations = 100;
   PruneUpdate update = PruneUpdate::reassemble;
   double zero_mode_ratio = 1e-6;
+  double contact_tolerance = 1e-4;  // relative to max |delta_n|, see SolverConfig
 };
 
 // The load of physics.md section 4 resolved to a vector: preset or custom, body weight.

@@ -236,7 +236,9 @@ const std::vector<Section>& sections() {
                n, c,
                {{"reassemble", PruneUpdate::reassemble}, {"subtract", PruneUpdate::subtract}});
          }},
-        {"zero_mode_ratio", [](N n, C c, Config& g) { g.solver.zero_mode_ratio = number(n, c); }}}},
+        {"zero_mode_ratio", [](N n, C c, Config& g) { g.solver.zero_mode_ratio = number(n, c); }},
+        {"contact_tolerance",
+         [](N n, C c, Config& g) { g.solver.contact_tolerance = number(n, c); }}}},
   };
   return all;
 }

@@ -176,6 +176,7 @@ void validate_with_origins(const Config& c, const Origins* origins) {
   check_sweep(check, c.sweep);
   check.range("solver.max_iterations", c.solver.max_iterations, incl(1), incl(100000));
   check.range("solver.zero_mode_ratio", c.solver.zero_mode_ratio, excl(0), excl(1));
+  check.range("solver.contact_tolerance", c.solver.contact_tolerance, incl(0), incl(0.1));
 }
 
 }  // namespace config_detail

@@ -146,6 +146,7 @@ std::string to_toml(const Config& c) {
   line("max_iterations", fmt::format("{}", c.solver.max_iterations));
   line("update", quote(to_string(c.solver.update)));
   line("zero_mode_ratio", format_double(c.solver.zero_mode_ratio));
+  line("contact_tolerance", format_double(c.solver.contact_tolerance));
   return s;
 }
 

@@ -8,6 +8,7 @@
 #include "coxa/contact_solver.hpp"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -93,6 +94,21 @@ void normal_gaps(const JointSurface& s, const ElementTable& t, const Vec6& u,
     delta_n[e] = s.normal[e].dot(tr + th.cross(t.centroid_offset[e]));
 }
 
+// Reduces `next` to `active` with only its largest change kept: the one spring, among those
+// whose state would change, with the largest |delta_n| (a principal-pivoting step).
+void keep_largest_change(const std::vector<std::uint8_t>& active,
+                         const std::vector<double>& delta_n, std::vector<std::uint8_t>& next) {
+  std::size_t worst = active.size();
+  double worst_violation = -1.0;
+  for (std::size_t e = 0; e < active.size(); ++e)
+    if (next[e] != active[e] && std::abs(delta_n[e]) > worst_violation) {
+      worst_violation = std::abs(delta_n[e]);
+      worst = e;
+    }
+  next = active;
+  if (worst < active.size()) next[worst] = !active[worst];
+}
+
 struct SetHash {
   std::size_t operator()(const std::vector<std::uint8_t>& v) const {
     return std::hash<std::string_view>()(
@@ -173,6 +189,7 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
   assemble(table, active, k);
   Vec6 u = Vec6::Zero();
   bool converged = false;
+  bool single_change = false;
   for (int it = 1; it <= p.max_iterations; ++it) {
     r.iterations = it;
     seen.insert(active);
@@ -194,14 +211,35 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
       return r;
     }
     normal_gaps(s, table, u, delta_n);
-    // A small hysteresis keeps rounding noise at an exactly unloaded spring from flipping it.
+    // Hysteresis at the contact boundary: a whole triangle is in or out, judged at its
+    // centroid, so a boundary triangle can be inadmissible both ways (compressed when out,
+    // in tension when in) by a tiny amount; such springs keep their state.
     double scale = 0.0;
     for (double d : delta_n) scale = std::max(scale, std::abs(d));
-    const double eps = 1e-12 * scale;
+    const double eps = std::max(p.contact_tolerance, 1e-12) * scale;
     std::size_t n_active = 0;
     for (std::size_t e = 0; e < m; ++e) {
       next[e] = active[e] ? (delta_n[e] >= -eps) : (delta_n[e] > eps);
       n_active += next[e];
+    }
+    if (single_change && next != active) {
+      // Fallback after a cycle: change only the spring with the largest violation (a
+      // principal-pivoting step), which cannot jump back and forth between two large sets.
+      keep_largest_change(active, delta_n, next);
+      n_active = static_cast<std::size_t>(std::count(next.begin(), next.end(), 1));
+    }
+    if (spdlog::should_log(spdlog::level::trace)) {
+      std::size_t changes = 0, was = 0;
+      for (std::size_t e = 0; e < m; ++e) {
+        changes += next[e] != active[e];
+        was += active[e];
+      }
+      double worst = 0;
+      for (std::size_t e = 0; e < m; ++e)
+        if (next[e] != active[e]) worst = std::max(worst, std::abs(delta_n[e]));
+      spdlog::trace("active-set pass {}: {} active -> {} ({} changes, single={}, largest "
+                    "violation {:.3g} of max |delta_n| {:.3g})",
+                    it, was, n_active, changes, single_change, worst, scale);
     }
     if (n_active == 0) {
       r.status = SolveStatus::no_contact;
@@ -213,9 +251,22 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
       break;
     }
     if (seen.count(next)) {
-      r.status = SolveStatus::cycling;
-      r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
-      return r;
+      if (single_change) {
+        r.status = SolveStatus::cycling;
+        r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
+        return r;
+      }
+      // The all-at-once update cycles (it can for Kawai springs, whose shear part leaves with
+      // the normal spring): continue one spring at a time from the current set.
+      single_change = true;
+      seen.clear();
+      seen.insert(active);
+      keep_largest_change(active, delta_n, next);
+      if (seen.count(next)) {
+        r.status = SolveStatus::cycling;
+        r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
+        return r;
+      }
     }
     if (p.update == PruneUpdate::subtract)
       update_by_difference(table, active, next, k);  // the seed's way: subtract K_e

@@ -46,6 +46,9 @@ void check_params(const MechanicsParams& p) {
     throw ConfigError("the load vector or its point of application is not finite");
   if (p.max_iterations < 1)
     throw ConfigError(fmt::format("solver.max_iterations = {}; expected >= 1", p.max_iterations));
+  if (!(p.contact_tolerance >= 0.0 && p.contact_tolerance <= 0.1))
+    throw ConfigError(fmt::format("solver.contact_tolerance = {}; expected 0 <= tolerance <= 0.1",
+                                  p.contact_tolerance));
   if (!(p.zero_mode_ratio > 0.0 && p.zero_mode_ratio < 1.0))
     throw ConfigError(
         fmt::format("solver.zero_mode_ratio = {}; expected 0 < ratio < 1", p.zero_mode_ratio));

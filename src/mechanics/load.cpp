@@ -79,6 +79,7 @@ MechanicsParams mechanics_params(const Config& config, const JointModel& model) 
   p.max_iterations = config.solver.max_iterations;
   p.update = config.solver.update;
   p.zero_mode_ratio = config.solver.zero_mode_ratio;
+  p.contact_tolerance = config.solver.contact_tolerance;
   return p;
 }
 

@@ -409,14 +409,12 @@ TEST(MeshIo, ErrorDirectory) {
   expect_read_error(dir, {"directory"});
 }
 
-TEST(MeshIo, ErrorUnreadableFile) {
-  const fs::path locked = tmp_path("locked.stl");
-  coxa::write_stl(tetrahedron(), locked);
-  fs::permissions(locked, fs::perms::none);
-  const bool still_readable = std::ifstream(locked).good();
-  if (!still_readable) expect_read_error(locked, {"cannot be opened"});
-  fs::permissions(locked, fs::perms::owner_all);
-  if (still_readable) GTEST_SKIP() << "permissions do not stop this user (root?) from reading";
+TEST(MeshIo, ErrorDanglingSymlink) {
+  // An unopenable path that root cannot read either (permission bits do not stop root).
+  const fs::path link = tmp_path("dangling.stl");
+  fs::remove(link);
+  fs::create_symlink(tmp_path("does_not_exist_target.stl"), link);
+  EXPECT_THROW(coxa::read_mesh(link), coxa::InputError);
 }
 
 TEST(MeshIo, ErrorUnknownExtension) {
