@@ -1,2 +1,15 @@
-# Benchmarks (JSON output). The smoke sizes are run by ctest; full runs are documented in
-# bench/RESULTS.md.
+# Benchmarks (Google Benchmark, JSON output). The smoke size runs under ctest so CI keeps the
+# benchmark building and producing valid JSON; full runs are recorded in bench/RESULTS.md.
+find_package(benchmark REQUIRED)
+
+add_executable(coxa_bench_single_pose bench_single_pose.cpp)
+target_link_libraries(coxa_bench_single_pose PRIVATE coxa_core benchmark::benchmark)
+
+if(COXA_BUILD_TESTS)
+  add_test(NAME bench_smoke_single_pose
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:coxa_bench_single_pose>
+                   -DFILTER=BM_SolvePose/13
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_single_pose.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+endif()
