@@ -24,6 +24,8 @@ find_package(tomlplusplus REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)
+include(cmake/FindCoxaGdcm.cmake)
 
 add_subdirectory(src)
 if(COXA_WITH_CUDA)

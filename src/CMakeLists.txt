@@ -4,6 +4,8 @@ file(GLOB COXA_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/imaging/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/segmentation/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
 if(COXA_WITH_CUDA)
   list(FILTER COXA_CORE_SOURCES EXCLUDE REGEX ".*_stub\\.cpp$")
@@ -13,7 +15,7 @@ add_library(coxa_core STATIC ${COXA_CORE_SOURCES})
 target_include_directories(coxa_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                      PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
 target_link_libraries(coxa_core PUBLIC Eigen3::Eigen fmt::fmt spdlog::spdlog Threads::Threads
-                                PRIVATE ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
+                                PRIVATE ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus coxa_gdcm ZLIB::ZLIB)
 target_compile_definitions(coxa_core PUBLIC COXA_VERSION="${PROJECT_VERSION}"
                                             $<$<BOOL:${COXA_WITH_CUDA}>:COXA_WITH_CUDA=1>
                                      PRIVATE ${HDF5_DEFINITIONS})

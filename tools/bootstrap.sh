@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   cmake make g++ pkg-config
-  libeigen3-dev libhdf5-dev zlib1g-dev
+  libeigen3-dev libhdf5-dev zlib1g-dev libgdcm-dev
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
   libgtest-dev libbenchmark-dev
 )

@@ -25,6 +25,9 @@ struct MaterialConfig {
   double poisson_ratio = 0.45;             // nu, [0, 0.5)
   std::optional<double> thickness_mm;      // empty = "measured" per triangle; else constant > 0
   double fallback_thickness_mm = 4.0;      // used when a model carries no measured thickness
+  // Measured thicknesses below this are raised to it for the spring constants (k ~ 1/h), so a
+  // spot where the surfaces nearly touch does not become an arbitrarily stiff spring.
+  double min_thickness_mm = 0.5;           // (0, 10]
 };
 
 struct SpringsConfig {

@@ -34,6 +34,7 @@ struct MechanicsParams {
   double youngs_modulus_mpa = 15.0;
   double poisson_ratio = 0.45;
   std::optional<double> constant_thickness_mm;  // empty: the model's per-triangle thickness
+  double min_thickness_mm = 0.5;                // measured thickness is raised to at least this
   SpringModel springs = SpringModel::kawai;
   PelvisDofs dofs = PelvisDofs::all;
   Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
@@ -61,6 +62,9 @@ MechanicsParams mechanics_params(const Config& config, const JointModel& model);
 struct ContactResult {
   SolveStatus status = SolveStatus::ok;
   int iterations = 0;              // active-set passes (solves)
+  int reactivations = 0;           // springs brought back after an earlier pass released them
+  int ambiguous_springs = 0;       // boundary springs left in a state they violate by less than
+                                   // 1e-3 of the largest |delta_n| (an active-set cycle ended)
   std::string message;             // why, when status != ok
 
   // Per triangle (size = model.surface.size()). Compression positive.

@@ -22,7 +22,7 @@ SphereFit fit_sphere(const std::vector<Eigen::Vector3d>& points);
 
 // A spherical cap of the given radius and half-angle about `axis` (unit; the pole direction
 // from the centre), triangulated in `rings` concentric rings (6 * rings^2 triangles), every
-// vertex on the sphere. half_angle_deg = 90 is a hemisphere.
+// vertex on the sphere. half_angle_deg = 90 is a hemisphere; it must be below 180.
 TriangleMesh make_spherical_cap(const Eigen::Vector3d& center_mm, double radius_mm,
                                 const Eigen::Vector3d& axis, double half_angle_deg, int rings);
 

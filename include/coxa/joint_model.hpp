@@ -7,9 +7,12 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross products throughout the mechanics
 #include <array>
+#include <optional>
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "coxa/coverage.hpp"
 
 namespace coxa {
 
@@ -46,6 +49,11 @@ struct JointModel {
   Eigen::Matrix4d hip_to_patient = Eigen::Matrix4d::Identity();
   std::string frame_source = "patient_axes";  // how the hip frame was built
   std::string source_description;  // e.g. "meshes: a.stl + sphere", never patient identity
+  // From a CT only: the sphere fitted to the acetabular (lunate) surface — the centre of the
+  // seed's spherical cut — in the hip frame, and the coverage of the head.
+  std::optional<Eigen::Vector3d> acetabulum_center_mm;
+  double acetabulum_radius_mm = 0;
+  std::optional<Coverage> coverage;
 
   // Throws InputError if the model is inconsistent: array sizes differ, an index is out of
   // range, a value is not finite, an area is <= 0 or differs from the vertices' by more than

@@ -6,6 +6,7 @@
 #include "coxa/contact_solver.hpp"
 #include "coxa/hdf5_file.hpp"
 #include "coxa/joint_model.hpp"
+#include "coxa/volume.hpp"
 
 namespace coxa {
 
@@ -35,5 +36,15 @@ JointModel read_model(const h5::File& file);
 // and the pose angles anterior_deg / lateral_deg.
 void write_analysis(h5::File& file, const ContactResult& result, const ResolvedLoad& load,
                     double anterior_deg, double lateral_deg);
+
+}  // namespace coxa
+
+namespace coxa {
+
+// The segmentation's label volume (0 background, 1 pelvis, 2 femur) as /model/labels: uint8,
+// chunked and deflate-compressed, with its geometry (dims, spacing_mm, origin_mm, direction in
+// LPS) as attributes and datasets. It is what the osteotomy cuts.
+void write_labels(h5::File& file, const LabelVolume& labels);
+LabelVolume read_labels(const h5::File& file);
 
 }  // namespace coxa

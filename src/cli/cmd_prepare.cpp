@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/prepare_ct.hpp"
 #include "cli/json_writer.hpp"
 #include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
@@ -16,6 +17,8 @@ namespace coxa::cli {
 namespace {
 
 struct PrepareOptions {
+  std::string input;  // a CT: DICOM folder, .nii/.nii.gz, .mha/.mhd
+  std::string series;
   std::string acetabulum, femoral_head, head_sphere, out, side = "right", mesh_frame = "lps";
 };
 
@@ -39,13 +42,16 @@ HeadSphere parse_head_sphere(const std::string& text) {
   return HeadSphere{Eigen::Vector3d(v[0], v[1], v[2]), v[3]};
 }
 
-int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
+int run_prepare_mesh(const PrepareOptions& o, const GlobalOptions& g) {
   const Config config = resolve_config(g);
   MeshPrepareInput input;
   input.side = side_from_string(o.side);
   input.frame = mesh_frame_from_string(o.mesh_frame);
   if (o.femoral_head.empty() == o.head_sphere.empty())
     throw ConfigError("prepare: give exactly one of --femoral-head MESH or --head-sphere X,Y,Z,R");
+  if (o.acetabulum.empty())
+    throw ConfigError("prepare: give a CT (INPUT) or segmented surfaces (--acetabulum MESH with "
+                      "--femoral-head MESH or --head-sphere X,Y,Z,R)");
   input.acetabulum = read_mesh(o.acetabulum);
   input.description = "acetabulum " + std::filesystem::path(o.acetabulum).filename().string();
   if (!o.femoral_head.empty()) {
@@ -90,15 +96,26 @@ int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
   return 0;
 }
 
+int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
+  if (o.input.empty()) return run_prepare_mesh(o, g);
+  if (!o.acetabulum.empty() || !o.femoral_head.empty() || !o.head_sphere.empty())
+    throw ConfigError("prepare: give either a CT (INPUT) or surfaces (--acetabulum ...), not both");
+  return run_prepare_ct(CtPrepareRequest{o.input, o.series, o.side, o.out}, g);
+}
+
 }  // namespace
 
 void register_prepare(CLI::App& app, GlobalOptions& global, std::function<int()>& run) {
   auto o = std::make_shared<PrepareOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "prepare", "Build a joint model (model.h5) from segmented surfaces\n"
+      "prepare", "Build a joint model (model.h5) from a CT or from segmented surfaces\n"
+                 "  coxa prepare ct-folder/ --side right --out model.h5\n"
                  "  coxa prepare --acetabulum acetabulum.stl --head-sphere 0,0,0,22.5 --out model.h5");
+  cmd->add_option("input", o->input,
+                  "CT: a DICOM series folder, .nii/.nii.gz or .mha/.mhd (else give surfaces)")
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--series", o->series, "SeriesInstanceUID to use when a folder holds several");
   cmd->add_option("--acetabulum", o->acetabulum, "Acetabular surface (STL, PLY, OBJ), mm")
-      ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--femoral-head", o->femoral_head, "Femoral head surface (STL, PLY, OBJ), mm")
       ->check(CLI::ExistingFile);

@@ -163,7 +163,9 @@ const std::vector<Section>& sections() {
            }
          }},
         {"fallback_thickness_mm",
-         [](N n, C c, Config& g) { g.material.fallback_thickness_mm = number(n, c); }}}},
+         [](N n, C c, Config& g) { g.material.fallback_thickness_mm = number(n, c); }},
+        {"min_thickness_mm",
+         [](N n, C c, Config& g) { g.material.min_thickness_mm = number(n, c); }}}},
       {"springs",
        {{"model",
          [](N n, C c, Config& g) {

@@ -101,6 +101,7 @@ void check_material(const Checker& check, const MaterialConfig& m) {
     }
   }
   check.range("material.fallback_thickness_mm", m.fallback_thickness_mm, excl(0), std::nullopt);
+  check.range("material.min_thickness_mm", m.min_thickness_mm, excl(0), incl(10));
 }
 
 void check_load(const Checker& check, const LoadConfig& l) {

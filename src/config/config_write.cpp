@@ -107,6 +107,7 @@ std::string to_toml(const Config& c) {
   line("thickness",
        c.material.thickness_mm ? format_double(*c.material.thickness_mm) : quote("measured"));
   line("fallback_thickness_mm", format_double(c.material.fallback_thickness_mm));
+  line("min_thickness_mm", format_double(c.material.min_thickness_mm));
 
   s += "\n[springs]\n";
   line("model", quote(to_string(c.springs.model)));

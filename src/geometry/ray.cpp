@@ -66,11 +66,28 @@ DirectionalIndex::DirectionalIndex(const TriangleMesh& mesh, const Eigen::Vector
       lo = std::min({ph[0], ph[1], ph[2]});
       hi = std::max({ph[0], ph[1], ph[2]});
     }
-    const int it0 = std::max(0, static_cast<int>(std::floor(th_lo / dtheta)) - 1);
-    const int it1 = std::min(n_theta_ - 1, static_cast<int>(std::floor(th_hi / dtheta)) + 1);
-    const bool near_pole = it0 == 0 || it1 == n_theta_ - 1;
-    int ip0 = static_cast<int>(std::floor((lo + std::numbers::pi) / dphi)) - 1;
-    int ip1 = static_cast<int>(std::floor((hi + std::numbers::pi) / dphi)) + 1;
+    // Great-circle edges bulge beyond the corners' angular box: widen it by the triangle's
+    // angular radius (largest angle between a corner and the centroid direction), and treat
+    // a triangle that contains a pole (or reaches the pole's bins) as covering every azimuth.
+    const auto& tri = mesh.triangles[t];
+    Eigen::Vector3d d3[3];
+    for (int k = 0; k < 3; ++k)
+      d3[k] = (mesh.vertices_mm[static_cast<std::size_t>(tri[k])] - center_).normalized();
+    const Eigen::Vector3d mid = (d3[0] + d3[1] + d3[2]).normalized();
+    double spread = 0.0;
+    for (const auto& d : d3) spread = std::max(spread, std::acos(std::clamp(d.dot(mid), -1.0, 1.0)));
+    const int widen = 1 + static_cast<int>(std::ceil(spread / dtheta));
+    auto contains = [&](const Eigen::Vector3d& pole) {
+      const double s0 = d3[0].cross(d3[1]).dot(pole), s1 = d3[1].cross(d3[2]).dot(pole),
+                   s2 = d3[2].cross(d3[0]).dot(pole);
+      return (s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0);
+    };
+    const int it0 = std::max(0, static_cast<int>(std::floor(th_lo / dtheta)) - widen);
+    const int it1 = std::min(n_theta_ - 1, static_cast<int>(std::floor(th_hi / dtheta)) + widen);
+    const bool near_pole = it0 == 0 || it1 == n_theta_ - 1 || contains(Eigen::Vector3d::UnitZ()) ||
+                           contains(-Eigen::Vector3d::UnitZ());
+    int ip0 = static_cast<int>(std::floor((lo + std::numbers::pi) / dphi)) - widen;
+    int ip1 = static_cast<int>(std::floor((hi + std::numbers::pi) / dphi)) + widen;
     if (near_pole) {
       ip0 = 0;
       ip1 = n_phi_ - 1;

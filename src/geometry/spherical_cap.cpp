@@ -15,9 +15,9 @@ namespace coxa {
 
 TriangleMesh make_spherical_cap(const Eigen::Vector3d& center_mm, double radius_mm,
                                 const Eigen::Vector3d& axis, double half_angle_deg, int rings) {
-  if (!(radius_mm > 0) || !(half_angle_deg > 0 && half_angle_deg <= 180) || rings < 1)
+  if (!(radius_mm > 0) || !(half_angle_deg > 0 && half_angle_deg < 180) || rings < 1)
     throw ConfigError(fmt::format("spherical cap: radius {} mm, half-angle {} deg, {} rings; "
-                                  "expected radius > 0, 0 < half-angle <= 180, rings >= 1",
+                                  "expected radius > 0, 0 < half-angle < 180, rings >= 1",
                                   radius_mm, half_angle_deg, rings));
   const Eigen::Vector3d z = axis.normalized();
   // Any unit vector perpendicular to the axis starts the azimuth.

@@ -103,7 +103,9 @@ void read_surface(const h5::File& file, JointSurface& s) {
   s.vertices_mm = unflatten(vertices.data);
   s.normal = unflatten(read_f64(file, g + "normals", {m, 3}, m_text).data);
   s.area_mm2 = read_f64(file, g + "area_mm2", {m}, m_text).data;
-  s.thickness_mm = read_f64(file, g + "thickness_mm", {m}, m_text).data;
+  // Optional: a model without measured thickness uses material.fallback_thickness_mm.
+  if (file.exists(g + "thickness_mm"))
+    s.thickness_mm = read_f64(file, g + "thickness_mm", {m}, m_text).data;
   // Index ranges are checked by JointModel::validate(), which read_model runs last.
   s.triangles.resize(m);
   for (std::size_t t = 0; t < m; ++t)
@@ -135,7 +137,8 @@ void write_model(h5::File& file, const JointModel& model) {
   file.write(g + "triangles", triangles, {m, 3}, "");
   file.write(g + "normals", flatten(s.normal), {static_cast<hsize>(s.normal.size()), 3}, "1");
   file.write(g + "area_mm2", s.area_mm2, {static_cast<hsize>(s.area_mm2.size())}, "mm^2");
-  file.write(g + "thickness_mm", s.thickness_mm, {static_cast<hsize>(s.thickness_mm.size())}, "mm");
+  if (!s.thickness_mm.empty())
+    file.write(g + "thickness_mm", s.thickness_mm, {static_cast<hsize>(s.thickness_mm.size())}, "mm");
   file.write("/model/head_center_mm", to_vector(model.head_center_mm), {3}, "mm");
   file.write_scalar("/model/head_radius_mm", model.head_radius_mm, "mm");
   file.write("/model/pelvis_reference_mm", to_vector(model.pelvis_reference_mm), {3}, "mm");
@@ -147,6 +150,17 @@ void write_model(h5::File& file, const JointModel& model) {
   file.write("/model/hip_frame", frame, {4, 4}, "mm");
   file.set_attr("/model", "frame_source", model.frame_source);
   file.set_attr("/model", "source", model.source_description);
+  if (model.acetabulum_center_mm) {
+    file.write("/model/acetabulum_center_mm", to_vector(*model.acetabulum_center_mm), {3}, "mm");
+    file.write_scalar("/model/acetabulum_radius_mm", model.acetabulum_radius_mm, "mm");
+  }
+  if (model.coverage) {
+    const Coverage& c = *model.coverage;
+    file.write_scalar("/model/coverage/lce_deg", c.lce_deg, "deg");
+    file.write_scalar("/model/coverage/ace_deg", c.ace_deg, "deg");
+    file.write_scalar("/model/coverage/acetabular_index_deg", c.acetabular_index_deg, "deg");
+    file.write_scalar("/model/coverage/head_coverage_pct", c.head_coverage_pct, "%");
+  }
 }
 
 JointModel read_model(const h5::File& file) {
@@ -178,6 +192,18 @@ JointModel read_model(const h5::File& file) {
   // Both attributes are descriptive; a hand-made model may leave them out.
   if (auto v = file.attr_string("/model", "frame_source")) model.frame_source = *v;
   if (auto v = file.attr_string("/model", "source")) model.source_description = *v;
+  if (file.exists("/model/acetabulum_center_mm")) {
+    model.acetabulum_center_mm = read_vec3(file, "/model/acetabulum_center_mm");
+    model.acetabulum_radius_mm = file.read_scalar_f64("/model/acetabulum_radius_mm");
+  }
+  if (file.exists("/model/coverage")) {
+    Coverage c;
+    c.lce_deg = file.read_scalar_f64("/model/coverage/lce_deg");
+    c.ace_deg = file.read_scalar_f64("/model/coverage/ace_deg");
+    c.acetabular_index_deg = file.read_scalar_f64("/model/coverage/acetabular_index_deg");
+    c.head_coverage_pct = file.read_scalar_f64("/model/coverage/head_coverage_pct");
+    model.coverage = c;
+  }
 
   try {
     model.validate();

@@ -109,6 +109,10 @@ void keep_largest_change(const std::vector<std::uint8_t>& active,
   if (worst < active.size()) next[worst] = !active[worst];
 }
 
+// Springs still changing in a cycle whose |delta_n| is at most this fraction of the largest
+// are accepted as ambiguous boundary springs rather than failing the pose.
+constexpr double kAmbiguousFraction = 1e-3;
+
 struct SetHash {
   std::size_t operator()(const std::vector<std::uint8_t>& v) const {
     return std::hash<std::string_view>()(
@@ -152,9 +156,18 @@ void fill_outputs(const JointModel& model, const ElementTable& t, const Mechanic
     const Eigen::Matrix<double, 6, 6> k =
         Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
     const Vec6 wrench = k * r.displacement;
-    double length = 0.0;
-    for (std::size_t e = 0; e < s.size(); ++e) length = std::max(length, t.centroid_offset[e].norm());
-    const double scale = f * std::max(length, 1.0);
+    // Scale by the contact's own extent (RMS distance from its centroid), not by |P - G|, so
+    // a distant reference point does not dilute the residual.
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    double a = 0.0, second = 0.0;
+    for (std::size_t e = 0; e < s.size(); ++e)
+      if (r.active[e]) {
+        mean += s.area_mm2[e] * t.centroid_offset[e];
+        second += s.area_mm2[e] * t.centroid_offset[e].squaredNorm();
+        a += s.area_mm2[e];
+      }
+    const double extent = a > 0 ? std::sqrt(std::max(second / a - (mean / a).squaredNorm(), 0.0)) : 1.0;
+    const double scale = f * std::max(extent, 1.0);
     if (scale > 0) residual = std::max(residual, (wrench.tail<3>() - load.tail<3>()).norm() / scale);
   }
   r.equilibrium_residual = residual;
@@ -251,23 +264,34 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
       break;
     }
     if (seen.count(next)) {
+      // A cycle. When the springs that keep changing barely violate their state (boundary
+      // triangles inadmissible both ways, judged at the centroid), the current set is the
+      // answer to within that violation: accept it and count them as ambiguous.
+      double worst = 0.0;
+      std::size_t changes = 0;
+      for (std::size_t e = 0; e < m; ++e)
+        if (next[e] != active[e]) {
+          worst = std::max(worst, std::abs(delta_n[e]));
+          ++changes;
+        }
+      if (worst <= kAmbiguousFraction * scale) {
+        r.ambiguous_springs = static_cast<int>(changes);
+        converged = true;
+        break;
+      }
       if (single_change) {
         r.status = SolveStatus::cycling;
         r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
         return r;
       }
-      // The all-at-once update cycles (it can for Kawai springs, whose shear part leaves with
-      // the normal spring): continue one spring at a time from the current set.
+      // The all-at-once update cycles with large violations: continue one spring at a time
+      // (largest violation first) from the current set.
       single_change = true;
       seen.clear();
       seen.insert(active);
       keep_largest_change(active, delta_n, next);
-      if (seen.count(next)) {
-        r.status = SolveStatus::cycling;
-        r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
-        return r;
-      }
     }
+    for (std::size_t e = 0; e < m; ++e) r.reactivations += next[e] && !active[e];
     if (p.update == PruneUpdate::subtract)
       update_by_difference(table, active, next, k);  // the seed's way: subtract K_e
     else

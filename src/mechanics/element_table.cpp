@@ -70,8 +70,11 @@ ElementTable build_element_table(const JointModel& model, const MechanicsParams&
   t.centroid_offset.resize(m);
   t.check_offset.resize(m);
   for (std::size_t e = 0; e < m; ++e) {
-    const double h = params.constant_thickness_mm ? *params.constant_thickness_mm
-                                                  : s.thickness_mm[e];
+    if (!params.constant_thickness_mm && s.thickness_mm.size() != m)
+      throw InputError("joint model: no measured thickness; set material.thickness to a number");
+    const double h = params.constant_thickness_mm
+                         ? *params.constant_thickness_mm
+                         : std::max(s.thickness_mm[e], params.min_thickness_mm);
     if (!(h > 0.0) || !std::isfinite(h))
       throw InputError(fmt::format("joint model: triangle {} has thickness {} mm; expected > 0",
                                    e, h));

@@ -34,7 +34,9 @@ void JointModel::validate() const {
   const JointSurface& s = surface;
   const std::size_t m = s.triangles.size();
   auto fail = [](const std::string& what) { throw InputError("joint model: " + what); };
-  if (s.normal.size() != m || s.area_mm2.size() != m || s.thickness_mm.size() != m)
+  // An empty thickness array means "not measured" (the config's fallback is used).
+  const bool thickness_ok = s.thickness_mm.size() == m || s.thickness_mm.empty();
+  if (s.normal.size() != m || s.area_mm2.size() != m || !thickness_ok)
     fail(fmt::format("per-triangle arrays differ in length: {} triangles, {} normals, {} areas, "
                      "{} thicknesses; expected all equal",
                      m, s.normal.size(), s.area_mm2.size(), s.thickness_mm.size()));
@@ -52,7 +54,7 @@ void JointModel::validate() const {
     if (!(std::abs(s.area_mm2[t] - area) <= 1e-9 * area))
       fail(fmt::format("triangle {} stores area {} mm^2 but its vertices give {} mm^2", t,
                        s.area_mm2[t], area));
-    if (!(s.thickness_mm[t] > 0.0) || !std::isfinite(s.thickness_mm[t]))
+    if (!s.thickness_mm.empty() && (!(s.thickness_mm[t] > 0.0) || !std::isfinite(s.thickness_mm[t])))
       fail(fmt::format("triangle {} has thickness {} mm; expected a finite value > 0", t,
                        s.thickness_mm[t]));
     if (!finite(s.normal[t]) || std::abs(s.normal[t].norm() - 1.0) > 1e-9)

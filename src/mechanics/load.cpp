@@ -71,6 +71,10 @@ MechanicsParams mechanics_params(const Config& config, const JointModel& model) 
   p.youngs_modulus_mpa = config.material.youngs_modulus_mpa;
   p.poisson_ratio = config.material.poisson_ratio;
   p.constant_thickness_mm = config.material.thickness_mm;
+  // A model without measured thickness (a hand-made file) uses the fallback constant.
+  if (!p.constant_thickness_mm && model.surface.thickness_mm.empty() && model.surface.size() > 0)
+    p.constant_thickness_mm = config.material.fallback_thickness_mm;
+  p.min_thickness_mm = config.material.min_thickness_mm;
   p.springs = config.springs.model;
   p.dofs = config.dofs.pelvis;
   const ResolvedLoad load = resolve_load(config.load, model);

@@ -66,6 +66,8 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.material.poisson_ratio, b.material.poisson_ratio);
   EXPECT_EQ(a.material.thickness_mm, b.material.thickness_mm);
   EXPECT_EQ(a.material.fallback_thickness_mm, b.material.fallback_thickness_mm);
+  EXPECT_EQ(a.material.min_thickness_mm, b.material.min_thickness_mm);
+  EXPECT_EQ(a.solver.contact_tolerance, b.solver.contact_tolerance);
   EXPECT_EQ(a.springs.model, b.springs.model);
   EXPECT_EQ(a.load.preset, b.load.preset);
   EXPECT_EQ(a.load.body_mass_kg, b.load.body_mass_kg);
@@ -97,6 +99,8 @@ Config non_default_config() {
   c.material.poisson_ratio = 1.0 / 3.0;
   c.material.thickness_mm = 2.718281828459045;
   c.material.fallback_thickness_mm = 3.0000000000000004;
+  c.material.min_thickness_mm = 0.30000000000000004;
+  c.solver.contact_tolerance = 2.5e-5;
   c.springs.model = coxa::SpringModel::normal;
   c.load.preset = coxa::LoadPreset::custom;
   c.load.body_mass_kg = 72.35;
@@ -128,6 +132,8 @@ TEST(Config, DefaultsMatchHeader) {
   EXPECT_EQ(c.material.poisson_ratio, 0.45);
   EXPECT_FALSE(c.material.thickness_mm.has_value());
   EXPECT_EQ(c.material.fallback_thickness_mm, 4.0);
+  EXPECT_EQ(c.material.min_thickness_mm, 0.5);
+  EXPECT_EQ(c.solver.contact_tolerance, 1e-4);
   EXPECT_EQ(c.springs.model, coxa::SpringModel::kawai);
   EXPECT_EQ(c.load.preset, coxa::LoadPreset::seed);
   EXPECT_EQ(c.load.body_mass_kg, 60.0);
@@ -321,7 +327,7 @@ TEST(Config, UnknownKeyInFileListsValidKeys) {
       error_of_file("unknown_key.toml", "schema = 1\n[material]\nyoungs_modulus = 15\n");
   EXPECT_NE(msg.find("unknown_key.toml:3"), std::string::npos) << msg;
   EXPECT_NE(msg.find("unknown key material.youngs_modulus"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("youngs_modulus_mpa, poisson_ratio, thickness, fallback_thickness_mm"),
+  EXPECT_NE(msg.find("youngs_modulus_mpa, poisson_ratio, thickness, fallback_thickness_mm, min_thickness_mm"),
             std::string::npos)
       << msg;
 }

@@ -287,3 +287,51 @@ TEST(ContactSolver, SpringConstantsFollowTheConfinedLayerFormulas) {
 
 }  // namespace
 }  // namespace coxa
+
+namespace coxa {
+namespace {
+
+// An ellipsoidal socket with normal springs: loads that re-activate springs the first pass
+// released, so the add-back path of the active set (and of the "subtract" update) is used.
+TEST(ContactSolverReactivation, ReactivatedSpringsAgreeBetweenUpdateRules) {
+  AnalyticHip hip;
+  hip.rings = 16;
+  JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
+  for (auto& v : model.surface.vertices_mm) v.x() *= 1.15;
+  for (std::size_t e = 0; e < model.surface.size(); ++e) {
+    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
+                          c = model.surface.vertex(e, 2);
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    model.surface.area_mm2[e] = 0.5 * n.norm();
+    n.normalize();
+    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
+    model.surface.normal[e] = n;
+  }
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int reactivating = 0;
+  for (int trial = 0; trial < 60 && reactivating < 5; ++trial) {
+    Config config;
+    config.springs.model = SpringModel::normal;
+    MechanicsParams p = mechanics_params(config, model);
+    p.force_n = 1500.0 * Eigen::Vector3d(0.4 + 0.3 * g(rng), 0.3 * g(rng), -0.9).normalized();
+    const ContactResult a = solve_contact(model, p);
+    if (a.status != SolveStatus::ok || a.reactivations == 0) continue;
+    p.update = PruneUpdate::subtract;
+    const ContactResult b = solve_contact(model, p);
+    ASSERT_EQ(b.status, SolveStatus::ok);
+    EXPECT_EQ(a.active, b.active);
+    for (std::size_t e = 0; e < a.pressure_mpa.size(); ++e)
+      EXPECT_NEAR(a.pressure_mpa[e], b.pressure_mpa[e], 1e-7 * a.peak_pressure_mpa);
+    const std::vector<double> gap = test::normal_gaps(model, a);
+    double scale = 0;
+    for (double d : gap) scale = std::max(scale, std::abs(d));
+    for (std::size_t e = 0; e < gap.size(); ++e)
+      if (!a.active[e]) EXPECT_LE(gap[e], p.contact_tolerance * scale) << e;
+    ++reactivating;
+  }
+  EXPECT_GE(reactivating, 3);
+}
+
+}  // namespace
+}  // namespace coxa

@@ -1,0 +1,33 @@
+// Femoral head coverage by the acetabulum (physics.md section 7), measured in the hip frame
+// from where the acetabular bone surface lies around the femoral head. Definitions (also in
+// docs/physics.md):
+// - lce_deg: lateral centre-edge angle (Wiberg) in the coronal plane through the head centre:
+//   from superior toward lateral, the last direction in which the acetabular surface still
+//   covers the head (lies within joint_surface.max_gap_mm of it).
+// - ace_deg: anterior centre-edge angle, the same in the sagittal plane toward anterior.
+// - acetabular_index_deg: Tönnis angle in the coronal plane: the slope above horizontal of the
+//   line from the medial end of the sourcil (the acetabular surface 45 degrees medial of
+//   vertical) to the lateral edge (at lce_deg); positive when the lateral edge is higher.
+// - head_coverage_pct: share of the femoral head's superior hemisphere (hip-frame z > 0)
+//   covered by the acetabulum, by area.
+#pragma once
+#include <Eigen/Core>
+#include <functional>
+
+namespace coxa {
+
+struct Coverage {
+  double lce_deg = 0;
+  double ace_deg = 0;
+  double acetabular_index_deg = 0;
+  double head_coverage_pct = 0;
+};
+
+// Distance from the head centre to the acetabular surface along a hip-frame unit direction,
+// or a negative value where no acetabulum covers the head in that direction.
+using AcetabularDepth = std::function<double(const Eigen::Vector3d& direction_hip)>;
+
+// Measures coverage from a depth function; head_radius_mm and max_gap_mm decide "covered".
+Coverage measure_coverage(const AcetabularDepth& depth, double head_radius_mm, double max_gap_mm);
+
+}  // namespace coxa

@@ -1,0 +1,42 @@
+// A synthetic hip CT: realistic enough to run the whole pipeline, with known ground truth.
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+
+#include "coxa/joint_model.hpp"
+#include "coxa/volume.hpp"
+
+namespace coxa {
+
+struct PhantomSpec {
+  double lce_deg = 25.0;            // lateral centre-edge angle of the acetabular rim, [0, 50]
+  double anteversion_deg = 15.0;    // acetabular anteversion, [0, 40]
+  double head_radius_mm = 24.0;     // femoral head (bone) radius, [18, 30]
+  double joint_space_mm = 3.5;      // bone-to-bone gap over the lunate surface, [1.5, 6]
+  Side side = Side::right;          // which hip is in the field of view (one hip per phantom)
+  std::uint64_t seed = 1;           // noise seed: same spec + seed -> identical volume
+  std::int64_t nx = 160, ny = 160, nz = 140;  // voxels (512 x 512 x 250 for full size)
+  double spacing_xy_mm = 0.75, spacing_z_mm = 0.75;
+  double noise_hu = 20.0;           // Gaussian noise sigma
+  double blur_mm = 0.6;             // Gaussian partial-volume blur sigma
+};
+
+// What the phantom was built with, in LPS mm.
+struct PhantomTruth {
+  Eigen::Vector3d head_center_lps{0, 0, 0};
+  double head_radius_mm = 0;
+  double socket_radius_mm = 0;       // bone surface of the acetabulum (head + joint space)
+  double lce_deg = 0;
+};
+
+// Builds the volume: air, a soft-tissue body (fat, muscle), a pelvis (ilium slab with the
+// acetabulum: a spherical socket around the head, its rim cut by an opening plane that puts the
+// lateral rim at lce_deg in the coronal plane through the head centre and faces anteversion_deg
+// forward; cortical shell, trabecular interior; an acetabular fossa deeper than the lunate
+// surface), and a femur (head with a fovea, neck at 130 degrees, shaft with a cortical shell
+// and marrow). HU: air -1000, fat -100, muscle 40, cartilage/joint fluid 60, marrow 30,
+// trabecular bone 350, cortical bone 1400. Then blur and noise. The volume's axes are the
+// patient axes (direction = identity), the head near the volume centre.
+HuVolume make_phantom(const PhantomSpec& spec, PhantomTruth* truth = nullptr);
+
+}  // namespace coxa

@@ -1,0 +1,499 @@
+// DICOM series folders (GDCM): scan the folder's files, group them by series, check the chosen
+// series is one regular CT stack and assemble it into an LPS HU volume.
+//
+// Two passes: every file's header is read up to the pixel data (cheap, and enough to group,
+// sort and check the geometry), then only the chosen series' files are read whole.
+#include <gdcmAttribute.h>
+#include <gdcmDataSet.h>
+#include <gdcmImage.h>
+#include <gdcmImageReader.h>
+#include <gdcmReader.h>
+#include <gdcmTag.h>
+#include <gdcmTrace.h>
+#include <spdlog/spdlog.h>
+
+#include <Eigen/Geometry>  // cross()
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "imaging/imaging_detail.hpp"
+
+namespace coxa {
+namespace imaging {
+namespace {
+
+namespace fs = std::filesystem;
+
+const gdcm::Tag kPixelData(0x7fe0, 0x0010);
+
+// Tolerances of the stack checks.
+constexpr double kOrientationTolerance = 1e-3;  // cosine components (~0.06 deg)
+constexpr double kPixelSpacingTolerance = 1e-4;  // relative
+constexpr double kTiltTagToleranceDeg = 0.01;
+constexpr double kStepAngleToleranceDeg = 0.5;
+constexpr double kGapFactor = 1.5;
+constexpr double kSpacingVariation = 0.01;
+
+// One file's header fields.
+struct Slice {
+  fs::path file;
+  std::string series_uid, study_uid, frame_of_reference_uid, description, modality;
+  std::string patient_name, patient_id, birth_date, institution;
+  Eigen::Vector3d position{0, 0, 0}, row{1, 0, 0}, column{0, 1, 0};
+  double row_spacing = 0, column_spacing = 0;  // PixelSpacing[0] (along j), [1] (along i)
+  int rows = 0, columns = 0;
+  int frames = 1;
+  double slope = 1, intercept = 0, thickness = 0, tilt_deg = 0;
+  double along_normal = 0;
+  // The geometry tags as text, parsed only for the chosen series (others may lack them).
+  std::string position_text, orientation_text, spacing_text, slope_text, intercept_text,
+      thickness_text, tilt_text;
+};
+
+std::string name_of(const fs::path& file) { return "'" + file.filename().string() + "'"; }
+
+// A string element without its padding ("" when absent or empty).
+std::string text(const gdcm::DataSet& ds, std::uint16_t group, std::uint16_t element) {
+  const gdcm::Tag tag(group, element);
+  if (!ds.FindDataElement(tag)) return {};
+  const gdcm::ByteValue* value = ds.GetDataElement(tag).GetByteValue();
+  if (value == nullptr || value->GetPointer() == nullptr) return {};
+  std::string s(value->GetPointer(), value->GetLength());
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();
+  const auto begin = s.find_first_not_of(' ');
+  return begin == std::string::npos ? std::string() : s.substr(begin);
+}
+
+// A DS / IS value as numbers; empty when absent. Refuses malformed numbers.
+std::vector<double> decimals(const fs::path& file, const std::string& value, const char* name) {
+  std::vector<double> numbers;
+  if (value.empty()) return numbers;
+  std::size_t begin = 0;
+  while (begin <= value.size()) {
+    std::size_t end = value.find('\\', begin);
+    if (end == std::string::npos) end = value.size();
+    std::string token = value.substr(begin, end - begin);
+    const auto first = token.find_first_not_of(' ');
+    const auto last = token.find_last_not_of(' ');
+    token = first == std::string::npos ? "" : token.substr(first, last - first + 1);
+    if (!token.empty() && token[0] == '+') token.erase(0, 1);
+    double number = 0;
+    const auto result = std::from_chars(token.data(), token.data() + token.size(), number);
+    if (token.empty() || result.ec != std::errc() || result.ptr != token.data() + token.size() ||
+        !std::isfinite(number)) {
+      fail(file, std::string(name) + " is '" + value + "'; expected decimal numbers");
+    }
+    numbers.push_back(number);
+    begin = end + 1;
+  }
+  return numbers;
+}
+
+std::vector<double> required(const fs::path& file, const std::string& value, const char* name,
+                             std::size_t count) {
+  auto values = decimals(file, value, name);
+  if (values.size() != count) {
+    fail(file, values.empty() ? std::string(name) + " is missing; expected " +
+                                    std::to_string(count) + " values"
+                              : std::string(name) + " has " + std::to_string(values.size()) +
+                                    " values; expected " + std::to_string(count));
+  }
+  return values;
+}
+
+double optional_number(const fs::path& file, const std::string& value, const char* name,
+                       double fallback) {
+  const auto values = decimals(file, value, name);
+  return values.empty() ? fallback : values[0];
+}
+
+template <std::uint16_t Group, std::uint16_t Element>
+int unsigned_short(const gdcm::DataSet& ds) {
+  if (!ds.FindDataElement(gdcm::Tag(Group, Element))) return 0;
+  gdcm::Attribute<Group, Element> attribute;
+  attribute.SetFromDataSet(ds);
+  return attribute.GetValue();
+}
+
+// Why: GDCM reads many non-DICOM files as garbage datasets; the preamble tells a corrupt DICOM
+// file (an error) from a stray file in the folder (skipped).
+bool has_dicom_magic(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char bytes[132] = {};
+  in.read(bytes, sizeof bytes);
+  return in.gcount() == sizeof bytes && std::memcmp(bytes + 128, "DICM", 4) == 0;
+}
+
+Slice parse_header(const fs::path& file, const gdcm::DataSet& ds) {
+  Slice s;
+  s.file = file;
+  s.study_uid = text(ds, 0x0020, 0x000d);
+  s.series_uid = text(ds, 0x0020, 0x000e);
+  s.frame_of_reference_uid = text(ds, 0x0020, 0x0052);
+  s.description = text(ds, 0x0008, 0x103e);
+  s.modality = text(ds, 0x0008, 0x0060);
+  s.patient_name = text(ds, 0x0010, 0x0010);
+  s.patient_id = text(ds, 0x0010, 0x0020);
+  s.birth_date = text(ds, 0x0010, 0x0030);
+  s.institution = text(ds, 0x0008, 0x0080);
+  s.rows = unsigned_short<0x0028, 0x0010>(ds);
+  s.columns = unsigned_short<0x0028, 0x0011>(ds);
+  s.frames = static_cast<int>(
+      optional_number(file, text(ds, 0x0028, 0x0008), "NumberOfFrames (0028,0008)", 1));
+  s.position_text = text(ds, 0x0020, 0x0032);
+  s.orientation_text = text(ds, 0x0020, 0x0037);
+  s.spacing_text = text(ds, 0x0028, 0x0030);
+  s.slope_text = text(ds, 0x0028, 0x1053);
+  s.intercept_text = text(ds, 0x0028, 0x1052);
+  s.thickness_text = text(ds, 0x0018, 0x0050);
+  s.tilt_text = text(ds, 0x0018, 0x1120);
+  return s;
+}
+
+// The geometry fields, parsed only for the chosen series.
+void parse_geometry(Slice& s) {
+  const auto position = required(s.file, s.position_text, "ImagePositionPatient (0020,0032)", 3);
+  const auto orientation =
+      required(s.file, s.orientation_text, "ImageOrientationPatient (0020,0037)", 6);
+  const auto spacing = required(s.file, s.spacing_text, "PixelSpacing (0028,0030)", 2);
+  s.position = Eigen::Vector3d(position[0], position[1], position[2]);
+  s.row = Eigen::Vector3d(orientation[0], orientation[1], orientation[2]);
+  s.column = Eigen::Vector3d(orientation[3], orientation[4], orientation[5]);
+  s.row_spacing = spacing[0];
+  s.column_spacing = spacing[1];
+  s.slope = optional_number(s.file, s.slope_text, "RescaleSlope (0028,1053)", 1.0);
+  s.intercept = optional_number(s.file, s.intercept_text, "RescaleIntercept (0028,1052)", 0.0);
+  s.thickness = optional_number(s.file, s.thickness_text, "SliceThickness (0018,0050)", 0.0);
+  s.tilt_deg = optional_number(s.file, s.tilt_text, "GantryDetectorTilt (0018,1120)", 0.0);
+  if (s.slope == 0) fail(s.file, "RescaleSlope (0028,1053) is 0; expected a non-zero slope");
+  if (s.row_spacing <= 0 || s.column_spacing <= 0) {
+    fail(s.file, "PixelSpacing (0028,0030) is " + short_number(s.row_spacing) + "\\" +
+                     short_number(s.column_spacing) + " mm; expected positive values");
+  }
+  const double row_norm = s.row.norm(), column_norm = s.column.norm();
+  if (row_norm < 0.5 || column_norm < 0.5 ||
+      std::abs(s.row.dot(s.column)) / (row_norm * column_norm) > kOrientationTolerance) {
+    fail(s.file, "ImageOrientationPatient (0020,0037) row and column cosines are not "
+                 "perpendicular unit vectors; expected an orthonormal pair");
+  }
+  s.row /= row_norm;
+  s.column /= column_norm;
+}
+
+std::string orientation_values(const Slice& s) {
+  std::string out;
+  for (int n = 0; n < 6; ++n) {
+    out += (n ? "\\" : "") + short_number(n < 3 ? s.row(n) : s.column(n - 3));
+  }
+  return out;
+}
+
+std::string series_list(const std::map<std::string, std::vector<Slice>>& series) {
+  std::string out;
+  for (const auto& [uid, slices] : series) {
+    const Slice& first = slices.front();
+    out += "\n  " + (uid.empty() ? std::string("(no SeriesInstanceUID)") : uid) + "  \"" +
+           first.description + "\"  " + (first.modality.empty() ? "?" : first.modality) + ", " +
+           std::to_string(slices.size()) + " slice" + (slices.size() == 1 ? "" : "s");
+  }
+  return out;
+}
+
+// Pass 1: every regular file of the folder, grouped by SeriesInstanceUID.
+std::map<std::string, std::vector<Slice>> scan_folder(const fs::path& folder) {
+  std::error_code ec;
+  fs::directory_iterator it(folder, ec);
+  if (ec) fail(folder, "the folder cannot be listed: " + ec.message());
+  std::vector<fs::path> files;
+  std::size_t subfolders = 0;
+  for (const auto& entry : it) {
+    std::error_code type_ec;
+    if (entry.is_regular_file(type_ec)) {
+      files.push_back(entry.path());
+    } else if (entry.is_directory(type_ec)) {
+      ++subfolders;
+    }
+  }
+  std::sort(files.begin(), files.end());
+
+  std::map<std::string, std::vector<Slice>> series;
+  std::size_t not_dicom = 0, not_image = 0;
+  for (const fs::path& file : files) {
+    gdcm::Reader reader;
+    reader.SetFileName(file.c_str());
+    if (!reader.ReadUpToTag(kPixelData)) {
+      if (has_dicom_magic(file)) {
+        fail(file, "the DICOM file is truncated or corrupt: its header cannot be parsed");
+      }
+      ++not_dicom;
+      continue;
+    }
+    const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+    if (!ds.FindDataElement(gdcm::Tag(0x0028, 0x0010))) {
+      ++not_image;  // DICOMDIR, structured reports, presentation states
+      continue;
+    }
+    Slice slice = parse_header(file, ds);
+    series[slice.series_uid].push_back(std::move(slice));
+  }
+  if (series.empty()) {
+    std::string detail = std::to_string(files.size()) + " file" + (files.size() == 1 ? "" : "s");
+    if (!files.empty()) {
+      detail += ": " + std::to_string(not_dicom) + " not DICOM, " + std::to_string(not_image) +
+                " DICOM without an image";
+    }
+    if (subfolders > 0) {
+      detail += "; it has " + std::to_string(subfolders) +
+                " subfolder(s): pass the folder that holds the slice files";
+    }
+    fail(folder, "the folder holds no DICOM image (" + detail + "); expected one CT series");
+  }
+  if (not_dicom + not_image > 0) {
+    spdlog::debug("{}: skipped {} non-DICOM file(s) and {} DICOM file(s) without an image",
+                  folder.string(), not_dicom, not_image);
+  }
+  return series;
+}
+
+std::vector<Slice> choose_series(const fs::path& folder,
+                                 std::map<std::string, std::vector<Slice>>& series,
+                                 const CtReadOptions& options) {
+  if (options.series_uid) {
+    const auto it = series.find(*options.series_uid);
+    if (it == series.end()) {
+      fail(folder, "series '" + *options.series_uid + "' (--series) is not in the folder; it " +
+                       "holds:" + series_list(series));
+    }
+    return std::move(it->second);
+  }
+  if (series.size() > 1) {
+    fail(folder, "the folder holds " + std::to_string(series.size()) +
+                     " series; pick one with --series UID:" + series_list(series));
+  }
+  return std::move(series.begin()->second);
+}
+
+// Checks that the slices form one regular stack and sorts them along the slice normal.
+// Returns the median step (mm).
+double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) {
+  const std::string series = "series " + slices.front().series_uid + ": ";
+  const Slice& ref = slices.front();
+  for (const Slice& s : slices) {
+    if (s.frames > 1) {
+      fail(s.file, "is a multi-frame image (" + std::to_string(s.frames) +
+                       " frames); expected one file per slice (classic CT Image Storage)");
+    }
+    if (s.modality != "CT") {
+      fail(folder, series + "modality is '" + s.modality + "' in " + name_of(s.file) +
+                       "; expected CT");
+    }
+    if (s.rows != ref.rows || s.columns != ref.columns) {
+      fail(folder, series + "slice " + name_of(s.file) + " is " + std::to_string(s.columns) +
+                       " x " + std::to_string(s.rows) + " pixels, " + name_of(ref.file) + " is " +
+                       std::to_string(ref.columns) + " x " + std::to_string(ref.rows) +
+                       "; expected the same size for every slice");
+    }
+    const auto differs = [](double a, double b) {
+      return std::abs(a - b) > kPixelSpacingTolerance * std::max(std::abs(a), std::abs(b));
+    };
+    if (differs(s.row_spacing, ref.row_spacing) || differs(s.column_spacing, ref.column_spacing)) {
+      fail(folder, series + "slice " + name_of(s.file) + " has PixelSpacing " +
+                       short_number(s.row_spacing) + "\\" + short_number(s.column_spacing) +
+                       " mm, " + name_of(ref.file) + " has " + short_number(ref.row_spacing) +
+                       "\\" + short_number(ref.column_spacing) +
+                       " mm; expected one pixel spacing for the whole series");
+    }
+    if ((s.row - ref.row).cwiseAbs().maxCoeff() > kOrientationTolerance ||
+        (s.column - ref.column).cwiseAbs().maxCoeff() > kOrientationTolerance) {
+      fail(folder, series + "slice " + name_of(s.file) + " has ImageOrientationPatient " +
+                       orientation_values(s) + ", " + name_of(ref.file) + " has " +
+                       orientation_values(ref) + "; expected one orientation for the whole series");
+    }
+    if (std::abs(s.tilt_deg) > kTiltTagToleranceDeg) {
+      fail(folder, series + "GantryDetectorTilt (0018,1120) is " + short_number(s.tilt_deg) +
+                       " deg in " + name_of(s.file) +
+                       "; expected 0 (tilted-gantry series are not supported; resample first)");
+    }
+  }
+  if (slices.size() < 2) return ref.thickness > 0 ? ref.thickness : 1.0;
+
+  const Eigen::Vector3d normal = ref.row.cross(ref.column).normalized();
+  for (Slice& s : slices) s.along_normal = normal.dot(s.position);
+  std::sort(slices.begin(), slices.end(),
+            [](const Slice& a, const Slice& b) { return a.along_normal < b.along_normal; });
+
+  std::vector<double> steps;
+  for (std::size_t n = 1; n < slices.size(); ++n) {
+    const Slice& a = slices[n - 1];
+    const Slice& b = slices[n];
+    const double step = b.along_normal - a.along_normal;
+    if (step < 1e-3) {
+      fail(folder, series + "slices " + name_of(a.file) + " and " + name_of(b.file) +
+                       " are both at " + short_number(a.along_normal) +
+                       " mm along the slice normal; expected one slice per position "
+                       "(duplicates or several phases in one series)");
+    }
+    const Eigen::Vector3d delta = b.position - a.position;
+    const double angle_deg =
+        std::acos(std::clamp(step / delta.norm(), -1.0, 1.0)) * 180.0 / std::numbers::pi;
+    if (angle_deg > kStepAngleToleranceDeg) {
+      fail(folder, series + "the slice positions step " + short_number(angle_deg) +
+                       " deg off the slice normal between " + name_of(a.file) + " and " +
+                       name_of(b.file) + " (gantry tilt); expected steps along the normal within " +
+                       short_number(kStepAngleToleranceDeg) + " deg");
+    }
+    steps.push_back(step);
+  }
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  double median = sorted[sorted.size() / 2];
+  if (sorted.size() % 2 == 0) {
+    // Even count: the mean of the two middle steps, so two slices give their one step back.
+    const double lower = *std::max_element(sorted.begin(), sorted.begin() + sorted.size() / 2);
+    median = 0.5 * (median + lower);
+  }
+  for (std::size_t n = 0; n < steps.size(); ++n) {
+    if (steps[n] > kGapFactor * median) {
+      const long missing = std::lround(steps[n] / median) - 1;
+      fail(folder, series + "slices are missing: the position jumps by " +
+                       short_number(steps[n]) + " mm between " + name_of(slices[n].file) + " (" +
+                       short_number(slices[n].along_normal) + " mm) and " +
+                       name_of(slices[n + 1].file) + " (" +
+                       short_number(slices[n + 1].along_normal) + " mm), about " +
+                       std::to_string(std::max(1L, missing)) + " slice(s), where the median step is " +
+                       short_number(median) + " mm; expected no gap larger than 1.5 x the median");
+    }
+  }
+  const auto [low, high] = std::minmax_element(steps.begin(), steps.end());
+  if (*high - *low > kSpacingVariation * median) {
+    fail(folder, series + "slice spacing varies from " + short_number(*low) + " to " +
+                     short_number(*high) + " mm; expected uniform within 1%");
+  }
+  return median;
+}
+
+// Stored pixel values as signed integers, honouring BitsStored (high bits may hold overlays).
+template <typename T>
+void decode_slice(const char* buffer, std::size_t count, const gdcm::PixelFormat& format,
+                  double slope, double intercept, std::int16_t* out) {
+  const int stored_bits = std::clamp<int>(format.GetBitsStored(), 1, 8 * sizeof(T));
+  const bool is_signed = format.GetPixelRepresentation() == 1;
+  const std::int64_t mask = stored_bits >= 63 ? -1 : (std::int64_t{1} << stored_bits) - 1;
+  const bool full = stored_bits == static_cast<int>(8 * sizeof(T));
+  for (std::size_t n = 0; n < count; ++n) {
+    T raw;
+    std::memcpy(&raw, buffer + n * sizeof(T), sizeof(T));
+    std::int64_t value;
+    if (full) {
+      value = is_signed ? static_cast<std::int64_t>(static_cast<std::make_signed_t<T>>(raw))
+                        : static_cast<std::int64_t>(static_cast<std::make_unsigned_t<T>>(raw));
+    } else {
+      value = static_cast<std::int64_t>(static_cast<std::make_unsigned_t<T>>(raw)) & mask;
+      if (is_signed && (value >> (stored_bits - 1)) & 1) value -= std::int64_t{1} << stored_bits;
+    }
+    out[n] = clamp_hu(static_cast<double>(value) * slope + intercept);
+  }
+}
+
+// Pass 2: one file's pixels into slice k of the volume.
+void read_pixels(const Slice& s, std::int16_t* out) {
+  gdcm::ImageReader reader;
+  reader.SetFileName(s.file.c_str());
+  if (!reader.Read()) {
+    fail(s.file, "the DICOM file is truncated or corrupt: its pixel data cannot be read");
+  }
+  const gdcm::Image& image = reader.GetImage();
+  const gdcm::PixelFormat& format = image.GetPixelFormat();
+  const std::size_t count = static_cast<std::size_t>(s.rows) * static_cast<std::size_t>(s.columns);
+  if (image.GetDimension(0) != static_cast<unsigned>(s.columns) ||
+      image.GetDimension(1) != static_cast<unsigned>(s.rows)) {
+    fail(s.file, "the pixel data is " + std::to_string(image.GetDimension(0)) + " x " +
+                     std::to_string(image.GetDimension(1)) + "; expected Columns x Rows = " +
+                     std::to_string(s.columns) + " x " + std::to_string(s.rows));
+  }
+  if (format.GetSamplesPerPixel() != 1) {
+    fail(s.file, "SamplesPerPixel is " + std::to_string(format.GetSamplesPerPixel()) +
+                     "; expected 1 (a greyscale CT image)");
+  }
+  const int bits = format.GetBitsAllocated();
+  if (bits != 8 && bits != 16 && bits != 32) {
+    fail(s.file, "BitsAllocated is " + std::to_string(bits) + "; expected 8, 16 or 32");
+  }
+  const std::size_t expected = count * static_cast<std::size_t>(bits / 8);
+  // Why check the element itself: GDCM accepts a file cut inside uncompressed pixel data.
+  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
+  if (ds.FindDataElement(kPixelData)) {
+    const gdcm::ByteValue* value = ds.GetDataElement(kPixelData).GetByteValue();
+    if (value != nullptr && value->GetLength() < expected) {
+      fail(s.file, "the DICOM file is truncated: its pixel data holds " +
+                       std::to_string(value->GetLength()) + " bytes; expected " +
+                       std::to_string(expected));
+    }
+  }
+  std::vector<char> buffer(image.GetBufferLength());
+  if (buffer.size() < expected || !image.GetBuffer(buffer.data())) {
+    fail(s.file, "the pixel data cannot be decoded (truncated, or a compression GDCM cannot "
+                 "decode); expected " + std::to_string(expected) + " bytes of pixels");
+  }
+  switch (bits) {
+    case 8: decode_slice<std::uint8_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
+    case 16: decode_slice<std::uint16_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
+    default: decode_slice<std::uint32_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
+  }
+}
+
+}  // namespace
+
+CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) {
+  // Why: GDCM reports to stderr while probing stray files; coxa reports through its errors.
+  gdcm::Trace::SetWarning(false);
+  gdcm::Trace::SetError(false);
+  gdcm::Trace::SetDebug(false);
+
+  auto series = scan_folder(folder);
+  std::vector<Slice> slices = choose_series(folder, series, options);
+  for (Slice& s : slices) parse_geometry(s);
+  const double step = check_and_sort_stack(folder, slices);
+
+  const Slice& first = slices.front();
+  CtImage image;
+  VolumeGeometry& g = image.hu.geometry;
+  g.dims = {first.columns, first.rows, static_cast<std::int64_t>(slices.size())};
+  g.spacing_mm = Eigen::Vector3d(first.column_spacing, first.row_spacing, step);
+  g.origin_mm = first.position;
+  Eigen::Matrix3d direction;
+  direction.col(0) = first.row;
+  direction.col(1) = first.column;
+  direction.col(2) = first.row.cross(first.column);
+  g.direction = nearest_orthonormal(direction);
+
+  const std::size_t per_slice = static_cast<std::size_t>(first.rows) * first.columns;
+  image.hu.data.resize(per_slice * slices.size());
+  for (std::size_t k = 0; k < slices.size(); ++k) {
+    read_pixels(slices[k], image.hu.data.data() + k * per_slice);
+  }
+
+  CtMetadata& m = image.metadata;
+  m.format = "dicom";
+  m.modality = first.modality;
+  m.series_uid = first.series_uid;
+  m.study_uid = first.study_uid;
+  m.frame_of_reference_uid = first.frame_of_reference_uid;
+  m.series_description = first.description;
+  m.slice_thickness_mm = first.thickness;
+  m.rescale_slope = first.slope;
+  m.rescale_intercept = first.intercept;
+  if (options.keep_identifying) {
+    m.patient_name = first.patient_name;
+    m.patient_id = first.patient_id;
+    m.patient_birth_date = first.birth_date;
+    m.institution_name = first.institution;
+  }
+  return image;
+}
+
+}  // namespace imaging
+}  // namespace coxa

@@ -1,0 +1,149 @@
+// Internal to the CT readers and writers: one entry point per format plus the few helpers they
+// share, so that every reader words its errors the same way ("CT 'x.nii.gz': ...").
+#pragma once
+#include <Eigen/Core>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <system_error>
+#include <unistd.h>
+
+#include "coxa/ct_io.hpp"
+#include "coxa/error.hpp"
+
+namespace coxa::imaging {
+
+// The raw formats are read and written by memcpy of little-endian values.
+static_assert(std::endian::native == std::endian::little, "coxa CT IO assumes a little-endian host");
+
+// "CT 'path'", the prefix of every reader message.
+inline std::string describe(const std::filesystem::path& path) {
+  return "CT '" + path.string() + "'";
+}
+
+// Throws InputError("CT 'path': " + message).
+[[noreturn]] inline void fail(const std::filesystem::path& path, const std::string& message) {
+  throw InputError(describe(path) + ": " + message);
+}
+
+// Throws IoError for a failed write of `path`.
+[[noreturn]] inline void fail_write(const std::filesystem::path& path, const std::string& message) {
+  throw IoError("writing CT '" + path.string() + "': " + message);
+}
+
+// Per-format readers. They fill geometry, voxels and metadata; read_ct checks the common limits
+// (at least 2 voxels per axis, positive finite spacing) afterwards.
+CtImage read_dicom_folder(const std::filesystem::path& folder, const CtReadOptions& options);
+CtImage read_nifti(const std::filesystem::path& path);
+CtImage read_metaimage(const std::filesystem::path& path);
+
+// Rounds to the nearest integer and clamps into int16: HU beyond the int16 range only occur
+// with unusual rescale values, and saturating keeps metal and air at the extremes.
+inline std::int16_t clamp_hu(double hu) {
+  if (std::isnan(hu)) return std::numeric_limits<std::int16_t>::min();
+  const double rounded = std::nearbyint(hu);
+  if (rounded <= std::numeric_limits<std::int16_t>::min()) return std::numeric_limits<std::int16_t>::min();
+  if (rounded >= std::numeric_limits<std::int16_t>::max()) return std::numeric_limits<std::int16_t>::max();
+  return static_cast<std::int16_t>(rounded);
+}
+
+// The shortest text that reads back as exactly `value` (header numbers of NIfTI-free formats).
+inline std::string exact_number(double value) {
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value + 0.0);
+  return std::string(buffer, result.ptr);
+}
+
+// A number for messages: at most 4 significant digits ("1.25", "0.703").
+inline std::string short_number(double value) {
+  char buffer[64];
+  const auto result =
+      std::to_chars(buffer, buffer + sizeof buffer, value + 0.0, std::chars_format::general, 4);
+  return std::string(buffer, result.ptr);
+}
+
+// Largest |D^T D - I| entry: 0 for an orthonormal direction matrix.
+inline double orthonormality_error(const Eigen::Matrix3d& direction) {
+  return (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+}
+
+// The nearest orthonormal matrix (polar decomposition). File formats store directions in float
+// or as rounded text; snapping them keeps to_index() an exact inverse of to_lps().
+inline Eigen::Matrix3d nearest_orthonormal(const Eigen::Matrix3d& m) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();
+}
+
+// Splits an affine's 3x3 part (columns = axis vectors scaled by the spacing) into spacing and
+// direction. Refuses zero-length axes and clearly sheared affines.
+inline void split_axes(const std::filesystem::path& path, const Eigen::Matrix3d& axes,
+                       const char* what, VolumeGeometry& geometry) {
+  Eigen::Matrix3d direction;
+  for (int c = 0; c < 3; ++c) {
+    const double length = axes.col(c).norm();
+    if (!std::isfinite(length) || length <= 0) {
+      fail(path, std::string(what) + " axis " + std::to_string(c) + " has length " +
+                     short_number(length) + " mm; expected a positive voxel spacing");
+    }
+    geometry.spacing_mm(c) = length;
+    direction.col(c) = axes.col(c) / length;
+  }
+  const double error = orthonormality_error(direction);
+  // Why 1e-3: float storage and rounded text leave ~1e-7; real shear is far larger.
+  if (error > 1e-3) {
+    fail(path, std::string(what) + " axes are not perpendicular (|D^T D - I| = " +
+                   short_number(error) + "); expected an orthogonal voxel grid without shear");
+  }
+  geometry.direction = nearest_orthonormal(direction);
+}
+
+// Checks a volume handed to a writer: sizes, voxel count, finite geometry, orthonormal axes.
+inline void check_volume_for_writing(const HuVolume& volume, const std::filesystem::path& path) {
+  const auto& g = volume.geometry;
+  for (int a = 0; a < 3; ++a) {
+    if (g.dims[a] < 1) fail_write(path, "volume dimension " + std::to_string(a) + " is " +
+                                            std::to_string(g.dims[a]) + "; expected >= 1");
+    if (!std::isfinite(g.spacing_mm(a)) || g.spacing_mm(a) <= 0) {
+      fail_write(path, "voxel spacing " + short_number(g.spacing_mm(a)) +
+                           " mm; expected positive and finite");
+    }
+  }
+  if (static_cast<std::int64_t>(volume.data.size()) != g.voxel_count()) {
+    fail_write(path, "volume holds " + std::to_string(volume.data.size()) + " voxels; expected " +
+                         std::to_string(g.voxel_count()) + " for its dimensions");
+  }
+  if (!g.origin_mm.allFinite() || !g.direction.allFinite() || orthonormality_error(g.direction) > 1e-5) {
+    fail_write(path, "volume origin or direction is not finite and orthonormal");
+  }
+}
+
+// A sibling of `target` to write into before renaming into place, so that readers never see a
+// half-written output (".name.tmp-PID"). Creates the parent folder when it is missing.
+inline std::filesystem::path temp_sibling(const std::filesystem::path& target) {
+  if (!target.parent_path().empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(target.parent_path(), ec);
+    if (ec) fail_write(target, "cannot create the parent folder: " + ec.message());
+  }
+  return target.parent_path() /
+         ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+}
+
+// Renames `temp` onto `target`; removes `temp` and throws IoError on failure.
+inline void rename_into_place(const std::filesystem::path& temp, const std::filesystem::path& target) {
+  std::error_code ec;
+  std::filesystem::rename(temp, target, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove_all(temp, ignored);
+    fail_write(target, "cannot rename the finished temp file into place: " + ec.message());
+  }
+}
+
+}  // namespace coxa::imaging
