@@ -5,11 +5,20 @@ find_package(benchmark REQUIRED)
 add_executable(coxa_bench_single_pose bench_single_pose.cpp)
 target_link_libraries(coxa_bench_single_pose PRIVATE coxa_core benchmark::benchmark)
 
+add_executable(coxa_bench_prepare_ct bench_prepare_ct.cpp)
+target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_core benchmark::benchmark)
+
 if(COXA_BUILD_TESTS)
   add_test(NAME bench_smoke_single_pose
            COMMAND ${CMAKE_COMMAND}
                    -DBENCH=$<TARGET_FILE:coxa_bench_single_pose>
                    -DFILTER=BM_SolvePose/13
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_single_pose.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  add_test(NAME bench_smoke_prepare_ct
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:coxa_bench_prepare_ct>
+                   -DFILTER=BM_PrepareCt/128/112
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_prepare_ct.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
 endif()

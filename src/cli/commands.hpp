@@ -11,6 +11,7 @@ namespace coxa::cli {
 // Registers the subcommand on `app`; sets `run` to its action when it is chosen.
 void register_prepare(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 void register_analyze(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
+void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 void register_demo(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 
 }  // namespace coxa::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   cli::GlobalOptions global;
   std::function<int()> run;
   cli::register_demo(app, global, run);
+  cli::register_phantom(app, global, run);
   cli::register_prepare(app, global, run);
   cli::register_analyze(app, global, run);
   try {

@@ -46,6 +46,33 @@ void require_head_in_view(const VolumeGeometry& g, const SphereFit& head) {
   }
 }
 
+// The rim seen in one plane, refined to sub-voxel: the label-based coverage scan finds the
+// last covered direction, but blur makes the label reach a little past the true rim. Along the
+// arc at the socket's cortical shell (1.2 mm beyond the acetabular surface), the rim is the
+// half-height crossing between the roof's bone and the soft tissue beyond.
+double refine_rim_deg(const geometry::CtProbe& probe, const Eigen::Vector3d& c,
+                      const Eigen::Matrix3d& hip_to_lps, const Eigen::Vector3d& toward,
+                      double radius_mm, double coarse_deg) {
+  constexpr double before = 6.0, after = 4.0, step = 0.05;
+  const int n = static_cast<int>((before + after) / step) + 1;
+  std::vector<double> prof(static_cast<std::size_t>(n));
+  for (int s = 0; s < n; ++s) {
+    const double a = deg_to_rad(coarse_deg - before + s * step);
+    const Eigen::Vector3d d = std::sin(a) * toward + std::cos(a) * Eigen::Vector3d::UnitZ();
+    prof[static_cast<std::size_t>(s)] = probe.hu(c + radius_mm * (hip_to_lps * d));
+  }
+  const int mid = static_cast<int>(before / step);
+  const auto hi = std::max_element(prof.begin(), prof.begin() + mid) - prof.begin();
+  const auto lo = std::min_element(prof.begin() + mid, prof.end()) - prof.begin();
+  const double half = 0.5 * (prof[static_cast<std::size_t>(hi)] + prof[static_cast<std::size_t>(lo)]);
+  if (!(prof[static_cast<std::size_t>(hi)] - prof[static_cast<std::size_t>(lo)] > 200.0)) return coarse_deg;
+  for (auto s = hi; s < lo; ++s) {
+    const double a = prof[static_cast<std::size_t>(s)], b = prof[static_cast<std::size_t>(s + 1)];
+    if (a >= half && b < half) return coarse_deg - before + (s + (a - half) / (a - b)) * step;
+  }
+  return coarse_deg;
+}
+
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
   return v[v.size() / 2];
@@ -165,7 +192,11 @@ JointModel prepare_from_ct(const HuVolume& ct, const LabelVolume& labels, Side s
   model.acetabulum_radius_mm = socket.radius_mm;
 
   t0 = Clock::now();
-  model.coverage = measure_coverage(depth, r_head, config.max_gap_mm);
+  Coverage cov = measure_coverage(depth, r_head, config.max_gap_mm);
+  const double shell_mm = socket.radius_mm + 1.2;
+  cov.lce_deg = refine_rim_deg(probe, c, hip_to_lps, Eigen::Vector3d::UnitX(), shell_mm, cov.lce_deg);
+  cov.ace_deg = refine_rim_deg(probe, c, hip_to_lps, Eigen::Vector3d::UnitY(), shell_mm, cov.ace_deg);
+  model.coverage = cov;
   report.seconds_coverage = since(t0);
   model.validate();
   if (report_out) *report_out = report;

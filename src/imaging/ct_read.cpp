@@ -78,7 +78,8 @@ CtImage read_ct(const fs::path& input, const CtReadOptions& options) {
       }
       imaging::fail(input, "unknown CT input '" + input.filename().string() +
                                "'; expected a DICOM series folder, a NIfTI file (.nii, .nii.gz) "
-                               "or a MetaImage file (.mha, .mhd)" + hint);
+                               "or a MetaImage file (.mha, .mhd)" +
+                               hint);
     }
   }
   check_volume(input, image.hu);

@@ -7,6 +7,7 @@
 #include <gdcmDataSet.h>
 #include <gdcmImage.h>
 #include <gdcmImageReader.h>
+#include <gdcmMediaStorage.h>
 #include <gdcmReader.h>
 #include <gdcmTag.h>
 #include <gdcmTrace.h>
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <map>
 #include <numbers>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -30,7 +32,7 @@ namespace fs = std::filesystem;
 const gdcm::Tag kPixelData(0x7fe0, 0x0010);
 
 // Tolerances of the stack checks.
-constexpr double kOrientationTolerance = 1e-3;  // cosine components (~0.06 deg)
+constexpr double kOrientationTolerance = 1e-3;   // cosine components (~0.06 deg)
 constexpr double kPixelSpacingTolerance = 1e-4;  // relative
 constexpr double kTiltTagToleranceDeg = 0.01;
 constexpr double kStepAngleToleranceDeg = 0.5;
@@ -48,6 +50,9 @@ struct Slice {
   int frames = 1;
   double slope = 1, intercept = 0, thickness = 0, tilt_deg = 0;
   double along_normal = 0;
+  std::vector<std::int16_t> hu;  // the slice's pixels in HU, read in pass 2
+  // Where uncompressed pixel data should end (0 when unknown or encapsulated), and the size.
+  std::uint64_t pixel_data_end = 0, file_size = 0;
   // The geometry tags as text, parsed only for the chosen series (others may lack them).
   std::string position_text, orientation_text, spacing_text, slope_text, intercept_text,
       thickness_text, tilt_text;
@@ -127,6 +132,27 @@ bool has_dicom_magic(const fs::path& file) {
   return in.gcount() == sizeof bytes && std::memcmp(bytes + 128, "DICM", 4) == 0;
 }
 
+// Where the pixel data value ends according to its length field, or 0 when that cannot be told
+// (encapsulated data, an unexpected layout). `value_offset` is where GDCM stopped after reading
+// the element header. Why: GDCM pads pixel data that a truncated file lacks and reads it anyway.
+std::uint64_t pixel_data_end(const fs::path& file, std::uint64_t value_offset) {
+  if (value_offset < 12 || value_offset > (std::uint64_t{1} << 40)) return 0;
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(value_offset - 12));
+  unsigned char bytes[12] = {};
+  in.read(reinterpret_cast<char*>(bytes), sizeof bytes);
+  if (in.gcount() != sizeof bytes) return 0;
+  const unsigned char tag[4] = {0xe0, 0x7f, 0x10, 0x00};
+  // Explicit VR: tag, VR, 2 reserved bytes, 32-bit length. Implicit VR: tag, 32-bit length.
+  const bool explicit_vr = std::memcmp(bytes, tag, 4) == 0;
+  const bool implicit_vr = std::memcmp(bytes + 4, tag, 4) == 0;
+  if (!explicit_vr && !implicit_vr) return 0;
+  std::uint32_t length;
+  std::memcpy(&length, bytes + 8, 4);
+  if (length == 0xffffffffu) return 0;  // encapsulated: the decoder checks the fragments
+  return value_offset + length;
+}
+
 Slice parse_header(const fs::path& file, const gdcm::DataSet& ds) {
   Slice s;
   s.file = file;
@@ -164,11 +190,8 @@ void parse_geometry(Slice& s) {
   s.column = Eigen::Vector3d(orientation[3], orientation[4], orientation[5]);
   s.row_spacing = spacing[0];
   s.column_spacing = spacing[1];
-  s.slope = optional_number(s.file, s.slope_text, "RescaleSlope (0028,1053)", 1.0);
-  s.intercept = optional_number(s.file, s.intercept_text, "RescaleIntercept (0028,1052)", 0.0);
   s.thickness = optional_number(s.file, s.thickness_text, "SliceThickness (0018,0050)", 0.0);
   s.tilt_deg = optional_number(s.file, s.tilt_text, "GantryDetectorTilt (0018,1120)", 0.0);
-  if (s.slope == 0) fail(s.file, "RescaleSlope (0028,1053) is 0; expected a non-zero slope");
   if (s.row_spacing <= 0 || s.column_spacing <= 0) {
     fail(s.file, "PixelSpacing (0028,0030) is " + short_number(s.row_spacing) + "\\" +
                      short_number(s.column_spacing) + " mm; expected positive values");
@@ -176,8 +199,9 @@ void parse_geometry(Slice& s) {
   const double row_norm = s.row.norm(), column_norm = s.column.norm();
   if (row_norm < 0.5 || column_norm < 0.5 ||
       std::abs(s.row.dot(s.column)) / (row_norm * column_norm) > kOrientationTolerance) {
-    fail(s.file, "ImageOrientationPatient (0020,0037) row and column cosines are not "
-                 "perpendicular unit vectors; expected an orthonormal pair");
+    fail(s.file,
+         "ImageOrientationPatient (0020,0037) row and column cosines are not "
+         "perpendicular unit vectors; expected an orthonormal pair");
   }
   s.row /= row_norm;
   s.column /= column_norm;
@@ -224,7 +248,8 @@ std::map<std::string, std::vector<Slice>> scan_folder(const fs::path& folder) {
   for (const fs::path& file : files) {
     gdcm::Reader reader;
     reader.SetFileName(file.c_str());
-    if (!reader.ReadUpToTag(kPixelData)) {
+    // Skipping the pixel data makes GDCM stop right after its element header.
+    if (!reader.ReadUpToTag(kPixelData, {kPixelData})) {
       if (has_dicom_magic(file)) {
         fail(file, "the DICOM file is truncated or corrupt: its header cannot be parsed");
       }
@@ -233,10 +258,23 @@ std::map<std::string, std::vector<Slice>> scan_folder(const fs::path& folder) {
     }
     const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
     if (!ds.FindDataElement(gdcm::Tag(0x0028, 0x0010))) {
+      // GDCM accepts a file cut short and returns what it could parse: an image SOP class
+      // without Rows is a damaged image, not a report.
+      gdcm::MediaStorage storage;
+      storage.SetFromFile(reader.GetFile());
+      if (has_dicom_magic(file) &&
+          gdcm::MediaStorage::IsImage(static_cast<gdcm::MediaStorage::MSType>(storage))) {
+        fail(file, "the DICOM file is truncated or corrupt: its SOP class is an image (" +
+                       std::string(storage.GetString() ? storage.GetString() : "?") +
+                       ") but it has no Rows (0028,0010)");
+      }
       ++not_image;  // DICOMDIR, structured reports, presentation states
       continue;
     }
     Slice slice = parse_header(file, ds);
+    std::error_code size_ec;
+    slice.file_size = fs::file_size(file, size_ec);
+    slice.pixel_data_end = pixel_data_end(file, reader.GetStreamCurrentPosition());
     series[slice.series_uid].push_back(std::move(slice));
   }
   if (series.empty()) {
@@ -276,19 +314,22 @@ std::vector<Slice> choose_series(const fs::path& folder,
   return std::move(series.begin()->second);
 }
 
-// Checks that the slices form one regular stack and sorts them along the slice normal.
-// Returns the median step (mm).
-double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) {
+// The checks that need no geometry: done before any pixel is read.
+void check_headers(const fs::path& folder, const std::vector<Slice>& slices) {
   const std::string series = "series " + slices.front().series_uid + ": ";
   const Slice& ref = slices.front();
   for (const Slice& s : slices) {
+    if (s.rows < 1 || s.columns < 1) {
+      fail(s.file, "Rows x Columns is " + std::to_string(s.rows) + " x " +
+                       std::to_string(s.columns) + "; expected an image of at least 1 x 1");
+    }
     if (s.frames > 1) {
       fail(s.file, "is a multi-frame image (" + std::to_string(s.frames) +
                        " frames); expected one file per slice (classic CT Image Storage)");
     }
     if (s.modality != "CT") {
-      fail(folder, series + "modality is '" + s.modality + "' in " + name_of(s.file) +
-                       "; expected CT");
+      fail(folder,
+           series + "modality is '" + s.modality + "' in " + name_of(s.file) + "; expected CT");
     }
     if (s.rows != ref.rows || s.columns != ref.columns) {
       fail(folder, series + "slice " + name_of(s.file) + " is " + std::to_string(s.columns) +
@@ -296,6 +337,15 @@ double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) 
                        std::to_string(ref.columns) + " x " + std::to_string(ref.rows) +
                        "; expected the same size for every slice");
     }
+  }
+}
+
+// Checks that the slices form one regular stack and sorts them along the slice normal.
+// Returns the median step (mm).
+double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) {
+  const std::string series = "series " + slices.front().series_uid + ": ";
+  const Slice& ref = slices.front();
+  for (const Slice& s : slices) {
     const auto differs = [](double a, double b) {
       return std::abs(a - b) > kPixelSpacingTolerance * std::max(std::abs(a), std::abs(b));
     };
@@ -358,13 +408,13 @@ double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) 
   for (std::size_t n = 0; n < steps.size(); ++n) {
     if (steps[n] > kGapFactor * median) {
       const long missing = std::lround(steps[n] / median) - 1;
-      fail(folder, series + "slices are missing: the position jumps by " +
-                       short_number(steps[n]) + " mm between " + name_of(slices[n].file) + " (" +
-                       short_number(slices[n].along_normal) + " mm) and " +
-                       name_of(slices[n + 1].file) + " (" +
-                       short_number(slices[n + 1].along_normal) + " mm), about " +
-                       std::to_string(std::max(1L, missing)) + " slice(s), where the median step is " +
-                       short_number(median) + " mm; expected no gap larger than 1.5 x the median");
+      fail(folder,
+           series + "slices are missing: the position jumps by " + short_number(steps[n]) +
+               " mm between " + name_of(slices[n].file) + " (" +
+               short_number(slices[n].along_normal) + " mm) and " + name_of(slices[n + 1].file) +
+               " (" + short_number(slices[n + 1].along_normal) + " mm), about " +
+               std::to_string(std::max(1L, missing)) + " slice(s), where the median step is " +
+               short_number(median) + " mm; expected no gap larger than 1.5 x the median");
     }
   }
   const auto [low, high] = std::minmax_element(steps.begin(), steps.end());
@@ -383,6 +433,11 @@ void decode_slice(const char* buffer, std::size_t count, const gdcm::PixelFormat
   const bool is_signed = format.GetPixelRepresentation() == 1;
   const std::int64_t mask = stored_bits >= 63 ? -1 : (std::int64_t{1} << stored_bits) - 1;
   const bool full = stored_bits == static_cast<int>(8 * sizeof(T));
+  // Integer rescale (the usual 1 / -1024) is exact in integers and much faster than rounding.
+  const bool exact = slope == std::trunc(slope) && intercept == std::trunc(intercept) &&
+                     std::abs(slope) < 1e6 && std::abs(intercept) < 1e9;
+  const auto integer_slope = static_cast<std::int64_t>(exact ? slope : 0);
+  const auto integer_intercept = static_cast<std::int64_t>(exact ? intercept : 0);
   for (std::size_t n = 0; n < count; ++n) {
     T raw;
     std::memcpy(&raw, buffer + n * sizeof(T), sizeof(T));
@@ -394,12 +449,23 @@ void decode_slice(const char* buffer, std::size_t count, const gdcm::PixelFormat
       value = static_cast<std::int64_t>(static_cast<std::make_unsigned_t<T>>(raw)) & mask;
       if (is_signed && (value >> (stored_bits - 1)) & 1) value -= std::int64_t{1} << stored_bits;
     }
-    out[n] = clamp_hu(static_cast<double>(value) * slope + intercept);
+    out[n] = exact ? static_cast<std::int16_t>(std::clamp<std::int64_t>(
+                         value * integer_slope + integer_intercept, INT16_MIN, INT16_MAX))
+                   : clamp_hu(static_cast<double>(value) * slope + intercept);
   }
 }
 
-// Pass 2: one file's pixels into slice k of the volume.
-void read_pixels(const Slice& s, std::int16_t* out) {
+// Pass 2: one file's pixels, rescaled to HU. Done before the geometry is parsed so that a file
+// cut short is reported as truncated rather than as lacking some tag.
+void read_pixels(Slice& s) {
+  s.slope = optional_number(s.file, s.slope_text, "RescaleSlope (0028,1053)", 1.0);
+  s.intercept = optional_number(s.file, s.intercept_text, "RescaleIntercept (0028,1052)", 0.0);
+  if (s.slope == 0) fail(s.file, "RescaleSlope (0028,1053) is 0; expected a non-zero slope");
+  if (s.pixel_data_end > s.file_size) {
+    fail(s.file, "the DICOM file is truncated: its pixel data should end at byte " +
+                     std::to_string(s.pixel_data_end) + " but the file has " +
+                     std::to_string(s.file_size) + " bytes");
+  }
   gdcm::ImageReader reader;
   reader.SetFileName(s.file.c_str());
   if (!reader.Read()) {
@@ -423,25 +489,25 @@ void read_pixels(const Slice& s, std::int16_t* out) {
     fail(s.file, "BitsAllocated is " + std::to_string(bits) + "; expected 8, 16 or 32");
   }
   const std::size_t expected = count * static_cast<std::size_t>(bits / 8);
-  // Why check the element itself: GDCM accepts a file cut inside uncompressed pixel data.
-  const gdcm::DataSet& ds = reader.GetFile().GetDataSet();
-  if (ds.FindDataElement(kPixelData)) {
-    const gdcm::ByteValue* value = ds.GetDataElement(kPixelData).GetByteValue();
-    if (value != nullptr && value->GetLength() < expected) {
-      fail(s.file, "the DICOM file is truncated: its pixel data holds " +
-                       std::to_string(value->GetLength()) + " bytes; expected " +
-                       std::to_string(expected));
-    }
-  }
   std::vector<char> buffer(image.GetBufferLength());
   if (buffer.size() < expected || !image.GetBuffer(buffer.data())) {
-    fail(s.file, "the pixel data cannot be decoded (truncated, or a compression GDCM cannot "
-                 "decode); expected " + std::to_string(expected) + " bytes of pixels");
+    fail(s.file,
+         "the pixel data cannot be decoded (truncated, or a compression GDCM cannot "
+         "decode); expected " +
+             std::to_string(expected) + " bytes of pixels");
   }
+  s.hu.resize(count);
+  std::int16_t* out = s.hu.data();
   switch (bits) {
-    case 8: decode_slice<std::uint8_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
-    case 16: decode_slice<std::uint16_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
-    default: decode_slice<std::uint32_t>(buffer.data(), count, format, s.slope, s.intercept, out); break;
+    case 8:
+      decode_slice<std::uint8_t>(buffer.data(), count, format, s.slope, s.intercept, out);
+      break;
+    case 16:
+      decode_slice<std::uint16_t>(buffer.data(), count, format, s.slope, s.intercept, out);
+      break;
+    default:
+      decode_slice<std::uint32_t>(buffer.data(), count, format, s.slope, s.intercept, out);
+      break;
   }
 }
 
@@ -455,6 +521,8 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
 
   auto series = scan_folder(folder);
   std::vector<Slice> slices = choose_series(folder, series, options);
+  check_headers(folder, slices);
+  for (Slice& s : slices) read_pixels(s);
   for (Slice& s : slices) parse_geometry(s);
   const double step = check_and_sort_stack(folder, slices);
 
@@ -473,7 +541,9 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
   const std::size_t per_slice = static_cast<std::size_t>(first.rows) * first.columns;
   image.hu.data.resize(per_slice * slices.size());
   for (std::size_t k = 0; k < slices.size(); ++k) {
-    read_pixels(slices[k], image.hu.data.data() + k * per_slice);
+    std::copy(slices[k].hu.begin(), slices[k].hu.end(),
+              image.hu.data.begin() + static_cast<std::ptrdiff_t>(k * per_slice));
+    std::vector<std::int16_t>().swap(slices[k].hu);  // keeps the peak near one volume
   }
 
   CtMetadata& m = image.metadata;

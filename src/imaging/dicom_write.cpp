@@ -56,7 +56,10 @@ std::string ds_number(double value) {
 
 std::string ds_list(std::initializer_list<double> values) {
   std::string out;
-  for (const double v : values) out += (out.empty() ? "" : "\\") + ds_number(v);
+  for (const double v : values) {
+    if (!out.empty()) out += '\\';
+    out += ds_number(v);
+  }
   return out;
 }
 
@@ -141,7 +144,8 @@ void check_options(const HuVolume& volume, const DicomWriteOptions& o, const fs:
   // Why: DICOM puts the slice stack along row x column; a sheared k axis cannot be written.
   const Eigen::Vector3d normal = g.direction.col(0).cross(g.direction.col(1));
   if (std::abs(std::abs(normal.dot(g.direction.col(2))) - 1.0) > 1e-6) {
-    fail_write(folder, "the k axis is not perpendicular to the slices; expected an orthogonal grid");
+    fail_write(folder,
+               "the k axis is not perpendicular to the slices; expected an orthogonal grid");
   }
 }
 
@@ -186,7 +190,8 @@ void write_slice(const fs::path& file, const fs::path& folder, const gdcm::DataS
   pixel_data.SetByteValue(reinterpret_cast<const char*>(pixels.data()),
                           static_cast<std::uint32_t>(count * sizeof(std::uint16_t)));
   ds.Replace(pixel_data);
-  if (!writer.Write()) fail_write(folder, "GDCM could not write '" + file.filename().string() + "'");
+  if (!writer.Write())
+    fail_write(folder, "GDCM could not write '" + file.filename().string() + "'");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // Internal to the CT readers and writers: one entry point per format plus the few helpers they
 // share, so that every reader words its errors the same way ("CT 'x.nii.gz': ...").
 #pragma once
+#include <unistd.h>
+
 #include <Eigen/Core>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -8,11 +10,12 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <filesystem>
 #include <limits>
 #include <string>
 #include <system_error>
-#include <unistd.h>
 
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
@@ -20,7 +23,8 @@
 namespace coxa::imaging {
 
 // The raw formats are read and written by memcpy of little-endian values.
-static_assert(std::endian::native == std::endian::little, "coxa CT IO assumes a little-endian host");
+static_assert(std::endian::native == std::endian::little,
+              "coxa CT IO assumes a little-endian host");
 
 // "CT 'path'", the prefix of every reader message.
 inline std::string describe(const std::filesystem::path& path) {
@@ -47,10 +51,51 @@ CtImage read_metaimage(const std::filesystem::path& path);
 // with unusual rescale values, and saturating keeps metal and air at the extremes.
 inline std::int16_t clamp_hu(double hu) {
   if (std::isnan(hu)) return std::numeric_limits<std::int16_t>::min();
-  const double rounded = std::nearbyint(hu);
-  if (rounded <= std::numeric_limits<std::int16_t>::min()) return std::numeric_limits<std::int16_t>::min();
-  if (rounded >= std::numeric_limits<std::int16_t>::max()) return std::numeric_limits<std::int16_t>::max();
+  const double rounded = std::round(hu);
+  if (rounded <= std::numeric_limits<std::int16_t>::min())
+    return std::numeric_limits<std::int16_t>::min();
+  if (rounded >= std::numeric_limits<std::int16_t>::max())
+    return std::numeric_limits<std::int16_t>::max();
   return static_cast<std::int16_t>(rounded);
+}
+
+// Stored voxel values of type T (little-endian, byte-swapped when `swap`) to HU = v * slope +
+// inter. Integer data with integer rescale (nearly every CT) takes an exact integer path, which
+// is several times faster than rounding doubles. Throws InputError for non-finite results.
+template <typename T>
+void stored_to_hu(const std::filesystem::path& path, const unsigned char* raw, std::size_t count,
+                  bool swap, double slope, double inter, std::int16_t* out) {
+  const auto load = [&](std::size_t n) {
+    unsigned char bytes[sizeof(T)];
+    std::memcpy(bytes, raw + n * sizeof(T), sizeof(T));
+    if (swap) std::reverse(bytes, bytes + sizeof(T));
+    T value;
+    std::memcpy(&value, bytes, sizeof(T));
+    return value;
+  };
+  if constexpr (std::is_integral_v<T>) {
+    if (std::is_same_v<T, std::int16_t> && !swap && slope == 1 && inter == 0) {
+      std::memcpy(out, raw, count * sizeof(T));
+      return;
+    }
+    if (slope == std::trunc(slope) && inter == std::trunc(inter) && std::abs(slope) < 1e6 &&
+        std::abs(inter) < 1e9) {
+      const auto m = static_cast<std::int64_t>(slope), b = static_cast<std::int64_t>(inter);
+      for (std::size_t n = 0; n < count; ++n) {
+        const std::int64_t hu = static_cast<std::int64_t>(load(n)) * m + b;
+        out[n] = static_cast<std::int16_t>(std::clamp<std::int64_t>(hu, INT16_MIN, INT16_MAX));
+      }
+      return;
+    }
+  }
+  for (std::size_t n = 0; n < count; ++n) {
+    const double hu = static_cast<double>(load(n)) * slope + inter;
+    if (!std::isfinite(hu)) {
+      throw InputError(describe(path) + ": voxel " + std::to_string(n) + " is " +
+                       std::to_string(hu) + "; expected finite Hounsfield units");
+    }
+    out[n] = clamp_hu(hu);
+  }
 }
 
 // The shortest text that reads back as exactly `value` (header numbers of NIfTI-free formats).
@@ -107,8 +152,9 @@ inline void split_axes(const std::filesystem::path& path, const Eigen::Matrix3d&
 inline void check_volume_for_writing(const HuVolume& volume, const std::filesystem::path& path) {
   const auto& g = volume.geometry;
   for (int a = 0; a < 3; ++a) {
-    if (g.dims[a] < 1) fail_write(path, "volume dimension " + std::to_string(a) + " is " +
-                                            std::to_string(g.dims[a]) + "; expected >= 1");
+    if (g.dims[a] < 1)
+      fail_write(path, "volume dimension " + std::to_string(a) + " is " +
+                           std::to_string(g.dims[a]) + "; expected >= 1");
     if (!std::isfinite(g.spacing_mm(a)) || g.spacing_mm(a) <= 0) {
       fail_write(path, "voxel spacing " + short_number(g.spacing_mm(a)) +
                            " mm; expected positive and finite");
@@ -118,7 +164,8 @@ inline void check_volume_for_writing(const HuVolume& volume, const std::filesyst
     fail_write(path, "volume holds " + std::to_string(volume.data.size()) + " voxels; expected " +
                          std::to_string(g.voxel_count()) + " for its dimensions");
   }
-  if (!g.origin_mm.allFinite() || !g.direction.allFinite() || orthonormality_error(g.direction) > 1e-5) {
+  if (!g.origin_mm.allFinite() || !g.direction.allFinite() ||
+      orthonormality_error(g.direction) > 1e-5) {
     fail_write(path, "volume origin or direction is not finite and orthonormal");
   }
 }
@@ -131,12 +178,17 @@ inline std::filesystem::path temp_sibling(const std::filesystem::path& target) {
     std::filesystem::create_directories(target.parent_path(), ec);
     if (ec) fail_write(target, "cannot create the parent folder: " + ec.message());
   }
-  return target.parent_path() /
-         ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+  // Built by appending: GCC 12 warns falsely (-Wrestrict) on "." + std::string.
+  std::string name(".");
+  name += target.filename().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  return target.parent_path() / name;
 }
 
 // Renames `temp` onto `target`; removes `temp` and throws IoError on failure.
-inline void rename_into_place(const std::filesystem::path& temp, const std::filesystem::path& target) {
+inline void rename_into_place(const std::filesystem::path& temp,
+                              const std::filesystem::path& target) {
   std::error_code ec;
   std::filesystem::rename(temp, target, ec);
   if (ec) {

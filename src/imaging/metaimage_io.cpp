@@ -105,9 +105,9 @@ struct ElementType {
 
 ElementType element_type(const fs::path& path, const std::string& name) {
   static const std::map<std::string, ElementType> types = {
-      {"MET_CHAR", {1, 'i'}},  {"MET_UCHAR", {1, 'u'}}, {"MET_SHORT", {2, 'i'}},
-      {"MET_USHORT", {2, 'u'}}, {"MET_INT", {4, 'i'}},  {"MET_UINT", {4, 'u'}},
-      {"MET_LONG", {4, 'i'}},  {"MET_ULONG", {4, 'u'}}, {"MET_FLOAT", {4, 'f'}},
+      {"MET_CHAR", {1, 'i'}},   {"MET_UCHAR", {1, 'u'}}, {"MET_SHORT", {2, 'i'}},
+      {"MET_USHORT", {2, 'u'}}, {"MET_INT", {4, 'i'}},   {"MET_UINT", {4, 'u'}},
+      {"MET_LONG", {4, 'i'}},   {"MET_ULONG", {4, 'u'}}, {"MET_FLOAT", {4, 'f'}},
       {"MET_DOUBLE", {8, 'f'}}};
   const auto it = types.find(name);
   if (it == types.end()) {
@@ -164,37 +164,36 @@ std::vector<unsigned char> inflate_exact(const fs::path& path, std::vector<unsig
   return out;
 }
 
-template <typename T>
-void convert(const std::vector<unsigned char>& raw, bool swap, std::vector<std::int16_t>& out,
-             const fs::path& path) {
-  for (std::size_t n = 0; n < out.size(); ++n) {
-    unsigned char bytes[sizeof(T)];
-    std::memcpy(bytes, raw.data() + n * sizeof(T), sizeof(T));
-    if (swap) std::reverse(bytes, bytes + sizeof(T));
-    T value;
-    std::memcpy(&value, bytes, sizeof(T));
-    const double hu = static_cast<double>(value);
-    if (!std::isfinite(hu)) {
-      fail(path, "voxel " + std::to_string(n) + " is " + short_number(hu) +
-                     "; expected finite Hounsfield units");
-    }
-    out[n] = clamp_hu(hu);
-  }
-}
-
 void convert_voxels(const fs::path& path, const ElementType& type,
                     const std::vector<unsigned char>& raw, bool swap,
                     std::vector<std::int16_t>& out) {
   switch (type.bytes * 16 + type.kind) {
-    case 1 * 16 + 'i': convert<std::int8_t>(raw, swap, out, path); break;
-    case 1 * 16 + 'u': convert<std::uint8_t>(raw, swap, out, path); break;
-    case 2 * 16 + 'i': convert<std::int16_t>(raw, swap, out, path); break;
-    case 2 * 16 + 'u': convert<std::uint16_t>(raw, swap, out, path); break;
-    case 4 * 16 + 'i': convert<std::int32_t>(raw, swap, out, path); break;
-    case 4 * 16 + 'u': convert<std::uint32_t>(raw, swap, out, path); break;
-    case 4 * 16 + 'f': convert<float>(raw, swap, out, path); break;
-    case 8 * 16 + 'f': convert<double>(raw, swap, out, path); break;
-    default: fail(path, "unsupported element size");
+    case 1 * 16 + 'i':
+      stored_to_hu<std::int8_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 1 * 16 + 'u':
+      stored_to_hu<std::uint8_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 2 * 16 + 'i':
+      stored_to_hu<std::int16_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 2 * 16 + 'u':
+      stored_to_hu<std::uint16_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 4 * 16 + 'i':
+      stored_to_hu<std::int32_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 4 * 16 + 'u':
+      stored_to_hu<std::uint32_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 4 * 16 + 'f':
+      stored_to_hu<float>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    case 8 * 16 + 'f':
+      stored_to_hu<double>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
+      break;
+    default:
+      fail(path, "unsupported element size");
   }
 }
 
@@ -218,8 +217,8 @@ CtImage read_metaimage(const fs::path& path) {
   }
   const std::string* ndims = field(h, {"NDims"});
   if (ndims == nullptr || trim(*ndims) != "3") {
-    fail(path, "NDims is '" + (ndims ? *ndims : std::string("missing")) +
-                   "'; expected 3 (a 3-D volume)");
+    fail(path,
+         "NDims is '" + (ndims ? *ndims : std::string("missing")) + "'; expected 3 (a 3-D volume)");
   }
   if (const std::string* channels = field(h, {"ElementNumberOfChannels"});
       channels && trim(*channels) != "1") {
@@ -282,8 +281,8 @@ CtImage read_metaimage(const fs::path& path) {
       fail(path, "ElementDataFile = " + data_name +
                      " (one file per slice) is not supported; expected LOCAL or one raw file");
     }
-    data_file = fs::path(data_name).is_absolute() ? fs::path(data_name)
-                                                  : path.parent_path() / data_name;
+    data_file =
+        fs::path(data_name).is_absolute() ? fs::path(data_name) : path.parent_path() / data_name;
     std::error_code ec;
     const auto file_size = fs::file_size(data_file, ec);
     if (ec) {

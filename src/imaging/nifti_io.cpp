@@ -128,31 +128,13 @@ class GzReader {
   gzFile file_;
 };
 
-template <typename T>
-void convert_voxels(const unsigned char* raw, std::size_t count, bool swap, double slope,
-                    double inter, const fs::path& path, std::vector<std::int16_t>& out) {
-  for (std::size_t n = 0; n < count; ++n) {
-    unsigned char bytes[sizeof(T)];
-    std::memcpy(bytes, raw + n * sizeof(T), sizeof(T));
-    if (swap) std::reverse(bytes, bytes + sizeof(T));
-    T value;
-    std::memcpy(&value, bytes, sizeof(T));
-    const double hu = static_cast<double>(value) * slope + inter;
-    if (!std::isfinite(hu)) {
-      fail(path, "voxel " + std::to_string(n) + " is " + short_number(hu) +
-                     "; expected finite Hounsfield units");
-    }
-    out[n] = clamp_hu(hu);
-  }
-}
-
 // The quaternion rotation of the qform (NIfTI-1 standard, nifti1.h).
 Eigen::Matrix3d quaternion_rotation(double b, double c, double d) {
   const double a = std::sqrt(std::max(0.0, 1.0 - (b * b + c * c + d * d)));
   Eigen::Matrix3d r;
-  r << a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c),
-      2 * (b * c + a * d), a * a + c * c - b * b - d * d, 2 * (c * d - a * b),
-      2 * (b * d - a * c), 2 * (c * d + a * b), a * a + d * d - c * c - b * b;
+  r << a * a + b * b - c * c - d * d, 2 * (b * c - a * d), 2 * (b * d + a * c), 2 * (b * c + a * d),
+      a * a + c * c - b * b - d * d, 2 * (c * d - a * b), 2 * (b * d - a * c), 2 * (c * d + a * b),
+      a * a + d * d - c * c - b * b;
   return r;
 }
 
@@ -225,8 +207,8 @@ CtImage read_nifti(const fs::path& path) {
           __builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)) == kNifti2HeaderBytes) {
         fail(path, "NIfTI-2 files are not supported; expected NIfTI-1 (convert with nibabel)");
       }
-      fail(path, "header size is " + std::to_string(sizeof_hdr) +
-                     "; expected 348 (not a NIfTI-1 file)");
+      fail(path,
+           "header size is " + std::to_string(sizeof_hdr) + "; expected 348 (not a NIfTI-1 file)");
     }
   }
   if (std::memcmp(header.data() + off_magic, "n+1", 4) != 0) {
@@ -246,8 +228,8 @@ CtImage read_nifti(const fs::path& path) {
   for (int a = 1; a <= ndim; ++a) {
     const int extent = h.i16(off_dim + 2 * a);
     if (a <= 3 && extent < 1) {
-      fail(path, "dim[" + std::to_string(a) + "] is " + std::to_string(extent) +
-                     "; expected >= 1 voxel");
+      fail(path,
+           "dim[" + std::to_string(a) + "] is " + std::to_string(extent) + "; expected >= 1 voxel");
     }
     if (a > 3 && extent > 1) {
       fail(path, "dim[" + std::to_string(a) + "] is " + std::to_string(extent) +
@@ -284,10 +266,10 @@ CtImage read_nifti(const fs::path& path) {
   if (!read_exact(path, file.get(), raw.data(), size)) {
     int code = 0;
     const char* message = gzerror(file.get(), &code);
-    fail(path, "the file is truncated: the voxel data is shorter than the " +
-                   std::to_string(size) + " bytes that " + std::to_string(g.dims[0]) + " x " +
-                   std::to_string(g.dims[1]) + " x " + std::to_string(g.dims[2]) +
-                   " voxels need" + (code != Z_OK ? std::string(" (") + message + ")" : ""));
+    fail(path, "the file is truncated: the voxel data is shorter than the " + std::to_string(size) +
+                   " bytes that " + std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) +
+                   " x " + std::to_string(g.dims[2]) + " voxels need" +
+                   (code != Z_OK ? std::string(" (") + message + ")" : ""));
   }
   // Reading on to the end makes zlib check the gzip trailer (CRC), catching a cut-off tail.
   unsigned char probe[64];
@@ -299,15 +281,32 @@ CtImage read_nifti(const fs::path& path) {
 
   image.hu.data.resize(count);
   switch (datatype) {
-    case dt_uint8: convert_voxels<std::uint8_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_int8: convert_voxels<std::int8_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_int16: convert_voxels<std::int16_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_uint16: convert_voxels<std::uint16_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_int32: convert_voxels<std::int32_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_uint32: convert_voxels<std::uint32_t>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_float32: convert_voxels<float>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    case dt_float64: convert_voxels<double>(raw.data(), count, swap, slope, inter, path, image.hu.data); break;
-    default: break;
+    case dt_uint8:
+      stored_to_hu<std::uint8_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_int8:
+      stored_to_hu<std::int8_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_int16:
+      stored_to_hu<std::int16_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_uint16:
+      stored_to_hu<std::uint16_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_int32:
+      stored_to_hu<std::int32_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_uint32:
+      stored_to_hu<std::uint32_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_float32:
+      stored_to_hu<float>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    case dt_float64:
+      stored_to_hu<double>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
+      break;
+    default:
+      break;
   }
 
   CtMetadata& m = image.metadata;
@@ -330,7 +329,8 @@ std::vector<unsigned char> make_header(const VolumeGeometry& g) {
   std::vector<unsigned char> h(kVoxOffset, 0);
   put<std::int32_t>(h, off_sizeof_hdr, kHeaderBytes);
   put<std::int16_t>(h, off_dim, 3);
-  for (int a = 0; a < 3; ++a) put<std::int16_t>(h, off_dim + 2 * (a + 1), static_cast<std::int16_t>(g.dims[a]));
+  for (int a = 0; a < 3; ++a)
+    put<std::int16_t>(h, off_dim + 2 * (a + 1), static_cast<std::int16_t>(g.dims[a]));
   for (int a = 4; a <= 7; ++a) put<std::int16_t>(h, off_dim + 2 * a, 1);
   put<std::int16_t>(h, off_datatype, dt_int16);
   put<std::int16_t>(h, off_bitpix, 16);
@@ -348,7 +348,8 @@ std::vector<unsigned char> make_header(const VolumeGeometry& g) {
   if (q.w() < 0) q.coeffs() = -q.coeffs();  // NIfTI stores b, c, d with a >= 0 implied
 
   put<float>(h, off_pixdim, qfac);
-  for (int a = 0; a < 3; ++a) put<float>(h, off_pixdim + 4 * (a + 1), static_cast<float>(g.spacing_mm(a)));
+  for (int a = 0; a < 3; ++a)
+    put<float>(h, off_pixdim + 4 * (a + 1), static_cast<float>(g.spacing_mm(a)));
   put<float>(h, off_vox_offset, static_cast<float>(kVoxOffset));
   put<float>(h, off_scl_slope, 1.0f);
   put<float>(h, off_scl_inter, 0.0f);
@@ -361,21 +362,24 @@ std::vector<unsigned char> make_header(const VolumeGeometry& g) {
   put<float>(h, off_quatern_b + 4, static_cast<float>(q.y()));
   put<float>(h, off_quatern_b + 8, static_cast<float>(q.z()));
   const Eigen::Vector3d origin_ras = ras_to_lps() * g.origin_mm;
-  for (int r = 0; r < 3; ++r) put<float>(h, off_qoffset_x + 4 * r, static_cast<float>(origin_ras(r)));
+  for (int r = 0; r < 3; ++r)
+    put<float>(h, off_qoffset_x + 4 * r, static_cast<float>(origin_ras(r)));
   const Eigen::Matrix3d axes_ras = direction_ras * g.spacing_mm.asDiagonal();
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) put<float>(h, off_srow_x + 16 * r + 4 * c, static_cast<float>(axes_ras(r, c)));
+    for (int c = 0; c < 3; ++c)
+      put<float>(h, off_srow_x + 16 * r + 4 * c, static_cast<float>(axes_ras(r, c)));
     put<float>(h, off_srow_x + 16 * r + 12, static_cast<float>(origin_ras(r)));
   }
   std::memcpy(h.data() + off_magic, "n+1", 4);
   return h;
 }
 
-void write_gz(const fs::path& temp, const fs::path& target, const std::vector<unsigned char>& header,
-              const HuVolume& volume) {
+void write_gz(const fs::path& temp, const fs::path& target,
+              const std::vector<unsigned char>& header, const HuVolume& volume) {
   // Why level 1: CT compresses nearly as well as at level 6 and several times faster.
   gzFile file = gzopen(temp.c_str(), "wb1");
-  if (file == nullptr) fail_write(target, std::string("cannot create the temp file: ") + std::strerror(errno));
+  if (file == nullptr)
+    fail_write(target, std::string("cannot create the temp file: ") + std::strerror(errno));
   gzbuffer(file, 1 << 18);
   bool ok = gzwrite(file, header.data(), static_cast<unsigned>(header.size())) ==
             static_cast<int>(header.size());
@@ -398,7 +402,8 @@ void write_plain(const fs::path& temp, const fs::path& target,
                  const std::vector<unsigned char>& header, const HuVolume& volume) {
   std::ofstream out(temp, std::ios::binary | std::ios::trunc);
   if (!out) fail_write(target, std::string("cannot create the temp file: ") + std::strerror(errno));
-  out.write(reinterpret_cast<const char*>(header.data()), static_cast<std::streamsize>(header.size()));
+  out.write(reinterpret_cast<const char*>(header.data()),
+            static_cast<std::streamsize>(header.size()));
   out.write(reinterpret_cast<const char*>(volume.data.data()),
             static_cast<std::streamsize>(volume.data.size() * sizeof(std::int16_t)));
   out.close();

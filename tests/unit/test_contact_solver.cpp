@@ -71,12 +71,15 @@ TEST(ContactSolver, PruningIsConsistent) {
     }
     EXPECT_LE(boundary, 3u);  // only a handful of triangles sit on the boundary
   }
-  // Without the boundary tolerance this load makes one boundary triangle flip for ever;
-  // the solver says so instead of looping.
+  // Without the boundary tolerance this load makes one boundary triangle flip for ever; the
+  // cycle is detected and, its violation being tiny, ends with that spring counted ambiguous.
   MechanicsParams strict = seed_params(model);
   strict.force_n = 1500.0 * Eigen::Vector3d(0.7, 0.3, -0.65).normalized();
   strict.contact_tolerance = 0.0;
-  EXPECT_EQ(solve_contact(model, strict).status, SolveStatus::cycling);
+  const ContactResult s = solve_contact(model, strict);
+  EXPECT_EQ(s.status, SolveStatus::ok) << s.message;
+  EXPECT_GE(s.ambiguous_springs, 1);
+  EXPECT_LE(s.ambiguous_springs, 3);
 }
 
 TEST(ContactSolver, SubtractingElementStiffnessEqualsReassembling) {

@@ -1,0 +1,104 @@
+// `coxa phantom --out PATH [--lce DEG] [--format dicom|nifti|mha] [--side] [--seed N]`:
+// a synthetic hip CT with a chosen lateral centre-edge angle.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "cli/commands.hpp"
+#include "cli/json_writer.hpp"
+#include "coxa/ct_io.hpp"
+#include "coxa/error.hpp"
+#include "coxa/phantom.hpp"
+
+namespace coxa::cli {
+
+namespace {
+struct PhantomOptions {
+  std::string out, format = "dicom", side = "right", size = "medium";
+  double lce_deg = 25.0, anteversion_deg = 15.0, head_radius_mm = 24.0, joint_space_mm = 3.5;
+  double noise_hu = 20.0;
+  std::uint64_t seed = 1;
+};
+
+PhantomSpec spec_from(const PhantomOptions& o) {
+  PhantomSpec s;
+  s.lce_deg = o.lce_deg;
+  s.anteversion_deg = o.anteversion_deg;
+  s.head_radius_mm = o.head_radius_mm;
+  s.joint_space_mm = o.joint_space_mm;
+  s.noise_hu = o.noise_hu;
+  s.side = side_from_string(o.side);
+  s.seed = o.seed;
+  if (o.size == "small") {
+    s.nx = s.ny = 128;
+    s.nz = 112;
+    s.spacing_xy_mm = s.spacing_z_mm = 1.0;
+  } else if (o.size == "medium") {
+    s.nx = s.ny = 200;
+    s.nz = 180;
+    s.spacing_xy_mm = s.spacing_z_mm = 0.75;
+  } else {  // full: a scanner's 512 x 512 matrix over both hips' width
+    s.nx = s.ny = 512;
+    s.nz = 250;
+    s.spacing_xy_mm = s.spacing_z_mm = 0.75;
+  }
+  return s;
+}
+
+int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PhantomTruth truth;
+  const HuVolume volume = make_phantom(spec_from(o), &truth);
+  if (o.format == "dicom") write_dicom_series(volume, o.out);
+  else if (o.format == "nifti") write_nifti(volume, o.out);
+  else write_metaimage(volume, o.out);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  spdlog::info("wrote a {} hip phantom (LCE {} deg, {} x {} x {} voxels) to {} in {:.2f} s",
+               o.side, o.lce_deg, volume.geometry.dims[0], volume.geometry.dims[1],
+               volume.geometry.dims[2], o.out, seconds);
+  JsonObject j;
+  j.str("out", o.out)
+      .str("format", o.format)
+      .num("lce_deg", truth.lce_deg)
+      .array("head_center_lps_mm",
+             {truth.head_center_lps.x(), truth.head_center_lps.y(), truth.head_center_lps.z()})
+      .num("head_radius_mm", truth.head_radius_mm)
+      .num("socket_radius_mm", truth.socket_radius_mm)
+      .str("side", o.side)
+      .num("seconds", seconds);
+  print_json(g, j.text());
+  return 0;
+}
+}  // namespace
+
+void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>& run) {
+  auto o = std::make_shared<PhantomOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "phantom", "Write a synthetic hip CT with a chosen lateral centre-edge angle\n"
+                 "  coxa phantom --lce 10 --format dicom --out phantom-ct/");
+  cmd->add_option("--out", o->out, "Output: a folder (dicom) or a .nii/.nii.gz/.mha file")
+      ->required();
+  cmd->add_option("--lce", o->lce_deg, "Lateral centre-edge angle, deg (0-50)")
+      ->check(CLI::Range(0.0, 50.0));
+  cmd->add_option("--anteversion", o->anteversion_deg, "Acetabular anteversion, deg (0-40)")
+      ->check(CLI::Range(0.0, 40.0));
+  cmd->add_option("--head-radius", o->head_radius_mm, "Femoral head radius, mm (18-30)")
+      ->check(CLI::Range(18.0, 30.0));
+  cmd->add_option("--joint-space", o->joint_space_mm, "Joint space width, mm (1.5-6)")
+      ->check(CLI::Range(1.5, 6.0));
+  cmd->add_option("--noise", o->noise_hu, "Noise sigma, HU")->check(CLI::Range(0.0, 200.0));
+  cmd->add_option("--format", o->format, "dicom | nifti | mha")
+      ->check(CLI::IsMember({"dicom", "nifti", "mha"}));
+  cmd->add_option("--side", o->side, "left | right")->check(CLI::IsMember({"left", "right"}));
+  cmd->add_option("--seed", o->seed, "Noise seed (same seed, same volume)");
+  cmd->add_option("--size", o->size,
+                  "small (128^2 x 112 at 1 mm) | medium (200^2 x 180 at 0.75 mm) | full "
+                  "(512^2 x 250 at 0.75 mm)")
+      ->check(CLI::IsMember({"small", "medium", "full"}));
+  add_global_options(*cmd, global);
+  cmd->callback([o, &global, &run] { run = [o, &global] { return run_phantom(*o, global); }; });
+}
+
+}  // namespace coxa::cli

@@ -1,0 +1,191 @@
+// Internal building blocks of segment_hip: boxes of the CT grid, run-length connected
+// components, cavity filling, distance transforms, the pelvis/femur split and the femoral-head
+// check. Everything works on a cropped box of the CT so a 512 x 512 x 250 scan stays cheap.
+#pragma once
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coxa/volume.hpp"
+#include "sweep/parallel_for.hpp"
+
+namespace coxa::seg {
+
+using Index3 = std::array<std::int64_t, 3>;
+
+// A box of the CT's voxel grid: box voxel (i, j, k) is CT voxel lo + (i, j, k), stored at
+// i + n0 * (j + n1 * k) like the CT itself.
+struct Grid {
+  Index3 lo{0, 0, 0};
+  Index3 n{0, 0, 0};
+
+  std::size_t count() const { return static_cast<std::size_t>(n[0] * n[1] * n[2]); }
+  std::size_t index(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return static_cast<std::size_t>(i + n[0] * (j + n[1] * k));
+  }
+  std::int64_t rows() const { return n[1] * n[2]; }
+  // The box [first, last] (inclusive, in this grid's coordinates) widened by `pad` voxels per
+  // axis and clipped to this grid.
+  Grid sub(const Index3& first, const Index3& last, const Index3& pad) const;
+};
+
+// LPS position of a box voxel: origin + step * (i, j, k).
+struct Frame {
+  Eigen::Vector3d origin{0, 0, 0};
+  Eigen::Matrix3d step = Eigen::Matrix3d::Identity();  // columns: LPS mm per index step
+
+  static Frame of(const VolumeGeometry& geometry, const Grid& grid);
+  Eigen::Vector3d at(double i, double j, double k) const {
+    return origin + step * Eigen::Vector3d(i, j, k);
+  }
+};
+
+// Which box faces count as the outside when filling cavities: [axis][0 = low, 1 = high].
+using Faces = std::array<std::array<bool, 2>, 3>;
+
+// Facts about the CT every stage needs.
+struct Context {
+  const HuVolume* ct = nullptr;
+  int threads = 1;
+  int cc_axis = 2;                 // index axis closest to LPS z (cranio-caudal)
+  double threshold_hu = 200.0;
+  Eigen::Vector3d spacing{1, 1, 1};
+
+  // All faces of `grid`, except the cranio-caudal faces that lie on the CT's border: the field
+  // of view cuts the femoral shaft there, and its marrow is open only through that face.
+  Faces exterior_faces(const Grid& grid) const;
+  Frame frame(const Grid& grid) const { return Frame::of(ct->geometry, grid); }
+};
+
+// Runs the body over [0, n) split into contiguous chunks, `fn(chunk, begin, end)`; the chunk
+// count depends on n only, so per-chunk partial results merge the same for any thread count.
+template <typename Fn>
+void for_chunks(std::int64_t n, int threads, Fn&& fn) {
+  if (n <= 0) return;
+  const std::int64_t chunks = std::min<std::int64_t>(n, 64);
+  sweep::parallel_for(static_cast<std::size_t>(chunks), threads, [&](std::size_t c) {
+    const auto ci = static_cast<std::int64_t>(c);
+    fn(ci, n * ci / chunks, n * (ci + 1) / chunks);
+  });
+}
+inline std::int64_t chunk_count(std::int64_t n) { return std::min<std::int64_t>(n, 64); }
+
+// ---- run-length connected components (components.cpp) ----
+
+// Maximal runs of voxels along axis 0, row by row (row = j + n1 * k).
+struct Runs {
+  std::vector<std::uint32_t> row_begin;  // rows + 1 entries: runs of row r are [row_begin[r], row_begin[r+1])
+  std::vector<std::int32_t> begin, end;  // [begin, end) along axis 0
+  std::size_t size() const { return begin.size(); }
+};
+// Runs of the voxels with mask != 0 (foreground) or mask == 0 (background).
+Runs extract_runs(const std::vector<std::uint8_t>& mask, const Grid& grid, bool foreground,
+                  int threads);
+
+// 6-connected components of the runs; ids are 0-based in the order of each component's first
+// run, so the labelling does not depend on the thread count.
+struct Labelling {
+  std::vector<std::uint32_t> of_run;
+  std::uint32_t count = 0;
+};
+Labelling connect_runs(const Runs& runs, const Grid& grid);
+
+struct ComponentStats {
+  std::int64_t voxels = 0;
+  Index3 first{0, 0, 0}, last{0, 0, 0};  // index bounding box in the grid, inclusive
+  double min_z = 0, max_z = 0;           // LPS mm over voxel centres
+  double mean_x = 0;                     // LPS mm
+};
+std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& labels,
+                                            const Grid& grid, const Frame& frame);
+
+// out[v] = value[component of v] for every run voxel whose value is non-zero.
+void paint_runs(const Runs& runs, const Labelling& labels, const std::vector<std::uint8_t>& value,
+                const Grid& grid, std::vector<std::uint8_t>& out, int threads);
+
+// ---- cavities and distances (fill_cavities.cpp, distance_transform.cpp) ----
+
+// Sets to `value` every background voxel (mask == 0) whose 6-connected background component
+// touches no exterior face and holds no voxel flagged in `outside` (when given): marrow,
+// trabecular spots below the threshold, closed pores. Returns the number of voxels filled.
+std::int64_t fill_cavities(std::vector<std::uint8_t>& mask, const Grid& grid, const Faces& exterior,
+                           std::uint8_t value, int threads,
+                           const std::vector<std::uint8_t>* outside = nullptr);
+
+// Squared Euclidean distance (mm^2) from each voxel to the nearest voxel with mask == 0;
+// +infinity where the box holds none. Voxels outside the box are not counted as background.
+std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t>& mask,
+                                                  const Grid& grid,
+                                                  const Eigen::Vector3d& spacing, int threads);
+
+// ---- volume scan and the side's bone box (volume_scan.cpp) ----
+
+struct VolumeScan {
+  std::int64_t bone_voxels = 0;
+  Index3 bone_first{0, 0, 0}, bone_last{0, 0, 0};  // CT index bounding box of bone
+  double x0 = 0;                                    // LPS x of histogram bin 0 (1 mm bins)
+  std::vector<std::int64_t> bone_x, body_x;         // histograms of bone / body (> -500 HU) x
+  double body_on_low_face = 0, body_on_high_face = 0;  // body fraction of the two lateral faces
+};
+VolumeScan scan_volume(const Context& ctx);
+
+// The LPS x of the body's midline when the field of view shows both hips, else nothing.
+std::optional<double> estimate_midline(const VolumeScan& scan);
+
+// Bone voxels kept where sign * (x - x_cut) < 0 (a half-space of the patient).
+struct SideCut {
+  double x_cut = 0;
+  double sign = 1;
+};
+struct BoneBox {
+  Grid grid;                           // the kept bone's bounding box padded by one voxel
+  std::vector<std::uint8_t> mask;      // 1 bone
+  std::int64_t voxels = 0;
+};
+BoneBox extract_bone_box(const Context& ctx, const VolumeScan& scan,
+                         const std::optional<SideCut>& cut);
+
+// ---- femoral head check (head_check.cpp) ----
+
+struct HeadCheck {
+  bool ok = false;
+  std::string why;                     // what failed, for the error message
+  Eigen::Vector3d center{0, 0, 0};     // LPS mm
+  double radius_mm = 0;
+  double rms_mm = 0;
+  double femur_fraction = 0;           // of the ball of 0.8 r about the centre
+  double shaft_x = 0;                  // mean LPS x of the femur's lowest 15 mm
+  double femur_max_x = 0, femur_min_x = 0;
+};
+// Does the femur (label 2) have a rounded head facing the pelvis (label 1)?
+HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
+                             const std::vector<std::uint8_t>& labels);
+
+// ---- splitting a joined pelvis-femur component (split_joined.cpp) ----
+
+// Accepts or rejects labels (0 / 1 pelvis / 2 femur) on `grid`; may finish them in place.
+using SplitValidator = std::function<bool(const Grid& grid, std::vector<std::uint8_t>& labels)>;
+
+struct SplitOutcome {
+  bool accepted = false;
+  int erosion_steps = 0;
+};
+// `component` (0/1 on `grid`) is one connected bone component holding pelvis and femur. Erodes
+// it (raising the threshold, then shrinking by distance) until it falls apart into a femur part
+// reaching the inferior border and a pelvis part reaching higher, regrows both over the
+// component geodesically and hands each such split to `validate` until one is accepted.
+SplitOutcome split_joined(const Context& ctx, const Grid& grid,
+                          const std::vector<std::uint8_t>& component,
+                          const SplitValidator& validate);
+
+// Simultaneous breadth-first growth of labels over domain voxels (6-neighbours): each
+// unlabelled domain voxel gets the label of the seed that reaches it first.
+void grow_labels(const std::vector<std::uint8_t>& domain, const Grid& grid,
+                 std::vector<std::uint8_t>& labels);
+
+}  // namespace coxa::seg

@@ -1,0 +1,206 @@
+// Splitting pelvis and femur where the threshold joins them across the joint space.
+//
+// Two things join them: thin bone-bright bridges (noise, osteophytes, a blurred narrow joint
+// space at a few spots), which an erosion by distance cuts; and a joint space narrower than the
+// blur, which is above the threshold all over the contact but still a valley between two
+// cortical shells, which raising the threshold opens. The search tries thresholds from the
+// given one upwards and, at each, erosion radii from small to large, until the component falls
+// apart into a femur part (reaching the inferior border) and a pelvis part (reaching higher).
+// Both parts then grow back over the whole component at once, breadth first, so the border
+// between them runs through the middle of whatever joined them.
+#include <cmath>
+
+#include "segmentation/segmentation_detail.hpp"
+
+namespace coxa::seg {
+
+namespace {
+
+constexpr std::uint8_t pelvis = 1, femur = 2;
+
+std::int64_t count_set(const std::vector<std::uint8_t>& mask) {
+  std::int64_t n = 0;
+  for (auto v : mask) n += v != 0;
+  return n;
+}
+
+struct Pair {
+  std::size_t femur = 0, pelvis = 0;
+};
+
+// Femur part: a sizeable piece reaching the component's bottom, the lowest-topped first (the
+// ischium can reach the inferior border too, but it belongs to the piece reaching highest);
+// pelvis part: the largest other sizeable piece reaching above the femur part's top.
+std::vector<Pair> pick_pairs(const std::vector<ComponentStats>& stats, std::int64_t total,
+                             double bottom_z, double bottom_tolerance_mm) {
+  const std::int64_t floor = std::max<std::int64_t>(200, total / 50);
+  std::vector<std::size_t> femurs;
+  for (std::size_t c = 0; c < stats.size(); ++c)
+    if (stats[c].voxels >= floor && stats[c].min_z <= bottom_z + bottom_tolerance_mm)
+      femurs.push_back(c);
+  std::stable_sort(femurs.begin(), femurs.end(),
+                   [&](std::size_t a, std::size_t b) { return stats[a].max_z < stats[b].max_z; });
+  std::vector<Pair> pairs;
+  for (auto f : femurs) {
+    int best = -1;
+    for (std::size_t c = 0; c < stats.size(); ++c) {
+      if (c == f || stats[c].voxels < floor || stats[c].max_z <= stats[f].max_z + 1.0) continue;
+      if (best < 0 || stats[c].voxels > stats[static_cast<std::size_t>(best)].voxels)
+        best = static_cast<int>(c);
+    }
+    if (best >= 0) pairs.push_back({f, static_cast<std::size_t>(best)});
+  }
+  return pairs;
+}
+
+// The search order: threshold raise (HU) and erosion radius (in the finest voxel spacing),
+// mildest first. Noise bridges go at a radius of one or two voxels; a fused joint space needs
+// the threshold raised towards the cortex; wide erosions, which also cut thin pelvis, come last.
+struct Level {
+  double raise_hu;
+  double shrink;
+};
+constexpr Level schedule[] = {
+    {0, 1},   {0, 1.5},   {0, 2},   {0, 3},                 // bridges
+    {150, 0}, {150, 1},   {150, 2},                         // fused joint space
+    {300, 0}, {300, 1},   {300, 2},   {450, 0}, {450, 1}, {450, 2},
+    {600, 0}, {600, 1},   {600, 2},   {800, 0}, {800, 1},
+    {0, 4},   {0, 6},     {300, 3},   {300, 4},             // thick bridges
+};
+
+std::vector<std::int16_t> gather_hu(const Context& ctx, const Grid& grid) {
+  std::vector<std::int16_t> hu(grid.count());
+  for_chunks(grid.n[2], ctx.threads, [&](std::int64_t, std::int64_t a, std::int64_t b) {
+    for (std::int64_t k = a; k < b; ++k)
+      for (std::int64_t j = 0; j < grid.n[1]; ++j) {
+        const std::int16_t* src = &ctx.ct->at(grid.lo[0], grid.lo[1] + j, grid.lo[2] + k);
+        std::copy(src, src + grid.n[0],
+                  hu.begin() + static_cast<std::ptrdiff_t>(grid.index(0, j, k)));
+      }
+  });
+  return hu;
+}
+
+}  // namespace
+
+void grow_labels(const std::vector<std::uint8_t>& domain, const Grid& grid,
+                 std::vector<std::uint8_t>& labels) {
+  const std::int64_t n0 = grid.n[0], n1 = grid.n[1], n2 = grid.n[2];
+  const std::int64_t s1 = n0, s2 = n0 * n1;
+  std::vector<std::uint32_t> queue;
+  const auto open = [&](std::size_t u) { return domain[u] != 0 && labels[u] == 0; };
+  // Only seed voxels with an unlabelled domain neighbour can spread; queued in index order they
+  // spread exactly as all seeds would.
+  for (std::int64_t k = 0; k < n2; ++k)
+    for (std::int64_t j = 0; j < n1; ++j)
+      for (std::int64_t i = 0; i < n0; ++i) {
+        const std::size_t v = grid.index(i, j, k);
+        if (labels[v] == 0) continue;
+        if ((i > 0 && open(v - 1)) || (i + 1 < n0 && open(v + 1)) ||
+            (j > 0 && open(v - s1)) || (j + 1 < n1 && open(v + s1)) ||
+            (k > 0 && open(v - s2)) || (k + 1 < n2 && open(v + s2)))
+          queue.push_back(static_cast<std::uint32_t>(v));
+      }
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::size_t v = queue[head];
+    const std::int64_t i = static_cast<std::int64_t>(v % static_cast<std::size_t>(n0));
+    const std::int64_t rest = static_cast<std::int64_t>(v / static_cast<std::size_t>(n0));
+    const std::int64_t j = rest % n1, k = rest / n1;
+    const std::uint8_t label = labels[v];
+    const auto visit = [&](std::size_t u) {
+      if (!open(u)) return;
+      labels[u] = label;
+      queue.push_back(static_cast<std::uint32_t>(u));
+    };
+    if (i > 0) visit(v - 1);
+    if (i + 1 < n0) visit(v + 1);
+    if (j > 0) visit(v - s1);
+    if (j + 1 < n1) visit(v + s1);
+    if (k > 0) visit(v - s2);
+    if (k + 1 < n2) visit(v + s2);
+  }
+}
+
+SplitOutcome split_joined(const Context& ctx, const Grid& grid,
+                          const std::vector<std::uint8_t>& component,
+                          const SplitValidator& validate) {
+  SplitOutcome outcome;
+  const Faces faces = ctx.exterior_faces(grid);
+  const Frame frame = ctx.frame(grid);
+  // The domain: the component with its marrow and pores, so a hollow shaft does not erode away.
+  std::vector<std::uint8_t> domain = component;
+  fill_cavities(domain, grid, faces, 1, ctx.threads);
+  const std::int64_t domain_voxels = count_set(domain);
+  double bottom_z = 0;
+  {
+    const Runs runs = extract_runs(domain, grid, true, ctx.threads);
+    const Labelling labels = connect_runs(runs, grid);
+    const auto stats = component_stats(runs, labels, grid, frame);
+    bottom_z = stats.empty() ? 0 : stats[0].min_z;
+    for (const auto& s : stats) bottom_z = std::min(bottom_z, s.min_z);
+  }
+  std::vector<std::int16_t> hu;  // gathered on the first raised threshold
+  // Where the real background is: a raised threshold hollows the trabecular interiors, which
+  // are refilled unless they open onto it (the joint space does, at the acetabular rim).
+  std::vector<std::uint8_t> background(grid.count());
+  for (std::size_t v = 0; v < background.size(); ++v) background[v] = domain[v] == 0;
+  const Faces no_faces{};
+  const double voxel = ctx.spacing.minCoeff();
+  int tries = 0;
+  constexpr int max_tries = 6;  // splits handed to `validate`: each costs a regrowth
+  std::vector<std::uint8_t> level, seeds(grid.count()), labels(grid.count());
+  std::vector<float> d2;
+  double level_raise = -1;
+  bool level_usable = false;
+  for (const Level& step : schedule) {
+    if (step.raise_hu != level_raise) {
+      level_raise = step.raise_hu;
+      d2.clear();
+      if (step.raise_hu == 0) {
+        level = domain;
+      } else {
+        if (hu.empty()) hu = gather_hu(ctx, grid);
+        const double t = ctx.threshold_hu + step.raise_hu;
+        level.resize(grid.count());
+        for (std::size_t v = 0; v < level.size(); ++v)
+          level[v] = domain[v] != 0 && static_cast<double>(hu[v]) >= t ? 1 : 0;
+        fill_cavities(level, grid, no_faces, 1, ctx.threads, &background);
+      }
+      // Past the cortex little is left: no split at this threshold means nothing.
+      level_usable = count_set(level) >= domain_voxels / 5;
+    }
+    if (!level_usable) continue;
+    ++outcome.erosion_steps;
+    const double r = step.shrink * voxel;
+    if (step.shrink > 0) {
+      if (d2.empty()) d2 = squared_distance_to_background(level, grid, ctx.spacing, ctx.threads);
+      const auto r2 = static_cast<float>(r * r);
+      for (std::size_t v = 0; v < seeds.size(); ++v) seeds[v] = level[v] != 0 && d2[v] > r2;
+    } else {
+      seeds = level;
+    }
+    const std::int64_t seed_voxels = count_set(seeds);
+    if (seed_voxels < domain_voxels / 10) continue;
+    const Runs runs = extract_runs(seeds, grid, true, ctx.threads);
+    const Labelling pieces = connect_runs(runs, grid);
+    if (pieces.count < 2) continue;
+    const auto stats = component_stats(runs, pieces, grid, frame);
+    const auto pairs = pick_pairs(stats, seed_voxels, bottom_z, 10.0 + r);
+    for (std::size_t p = 0; p < std::min<std::size_t>(pairs.size(), 2); ++p) {
+      std::vector<std::uint8_t> value(pieces.count, 0);
+      value[pairs[p].femur] = femur;
+      value[pairs[p].pelvis] = pelvis;
+      std::fill(labels.begin(), labels.end(), 0);
+      paint_runs(runs, pieces, value, grid, labels, ctx.threads);
+      grow_labels(domain, grid, labels);
+      if (validate(grid, labels)) {
+        outcome.accepted = true;
+        return outcome;
+      }
+      if (++tries >= max_tries) return outcome;
+    }
+  }
+  return outcome;
+}
+
+}  // namespace coxa::seg
