@@ -1,8 +1,9 @@
 // DICOM series folders (GDCM): scan the folder's files, group them by series, check the chosen
 // series is one regular CT stack and assemble it into an LPS HU volume.
 //
-// Two passes: every file's header is read up to the pixel data (cheap, and enough to group,
-// sort and check the geometry), then only the chosen series' files are read whole.
+// Two passes: every file's header is read up to the pixel data (cheap, and enough to group the
+// files and choose the series), then only the chosen series' files are read whole, before their
+// geometry is checked, so that a file cut short is reported as truncated.
 #include <gdcmAttribute.h>
 #include <gdcmDataSet.h>
 #include <gdcmImage.h>
@@ -50,7 +51,7 @@ struct Slice {
   int frames = 1;
   double slope = 1, intercept = 0, thickness = 0, tilt_deg = 0;
   double along_normal = 0;
-  std::vector<std::int16_t> hu;  // the slice's pixels in HU, read in pass 2
+  std::size_t file_order = 0;  // index among the series' files before sorting
   // Where uncompressed pixel data should end (0 when unknown or encapsulated), and the size.
   std::uint64_t pixel_data_end = 0, file_size = 0;
   // The geometry tags as text, parsed only for the chosen series (others may lack them).
@@ -382,7 +383,7 @@ double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) 
     const double step = b.along_normal - a.along_normal;
     if (step < 1e-3) {
       fail(folder, series + "slices " + name_of(a.file) + " and " + name_of(b.file) +
-                       " are both at " + short_number(a.along_normal) +
+                       " are both at " + position_number(a.along_normal) +
                        " mm along the slice normal; expected one slice per position "
                        "(duplicates or several phases in one series)");
     }
@@ -411,8 +412,8 @@ double check_and_sort_stack(const fs::path& folder, std::vector<Slice>& slices) 
       fail(folder,
            series + "slices are missing: the position jumps by " + short_number(steps[n]) +
                " mm between " + name_of(slices[n].file) + " (" +
-               short_number(slices[n].along_normal) + " mm) and " + name_of(slices[n + 1].file) +
-               " (" + short_number(slices[n + 1].along_normal) + " mm), about " +
+               position_number(slices[n].along_normal) + " mm) and " + name_of(slices[n + 1].file) +
+               " (" + position_number(slices[n + 1].along_normal) + " mm), about " +
                std::to_string(std::max(1L, missing)) + " slice(s), where the median step is " +
                short_number(median) + " mm; expected no gap larger than 1.5 x the median");
     }
@@ -455,9 +456,9 @@ void decode_slice(const char* buffer, std::size_t count, const gdcm::PixelFormat
   }
 }
 
-// Pass 2: one file's pixels, rescaled to HU. Done before the geometry is parsed so that a file
-// cut short is reported as truncated rather than as lacking some tag.
-void read_pixels(Slice& s) {
+// Pass 2: one file's pixels, rescaled to HU, into `out`. `scratch` is reused across slices:
+// fresh half-megabyte buffers per slice made page faults the main cost of reading a series.
+void read_pixels(Slice& s, std::vector<char>& scratch, std::int16_t* out) {
   s.slope = optional_number(s.file, s.slope_text, "RescaleSlope (0028,1053)", 1.0);
   s.intercept = optional_number(s.file, s.intercept_text, "RescaleIntercept (0028,1052)", 0.0);
   if (s.slope == 0) fail(s.file, "RescaleSlope (0028,1053) is 0; expected a non-zero slope");
@@ -489,15 +490,14 @@ void read_pixels(Slice& s) {
     fail(s.file, "BitsAllocated is " + std::to_string(bits) + "; expected 8, 16 or 32");
   }
   const std::size_t expected = count * static_cast<std::size_t>(bits / 8);
-  std::vector<char> buffer(image.GetBufferLength());
-  if (buffer.size() < expected || !image.GetBuffer(buffer.data())) {
+  if (scratch.size() < image.GetBufferLength()) scratch.resize(image.GetBufferLength());
+  std::vector<char>& buffer = scratch;
+  if (image.GetBufferLength() < expected || !image.GetBuffer(buffer.data())) {
     fail(s.file,
          "the pixel data cannot be decoded (truncated, or a compression GDCM cannot "
          "decode); expected " +
              std::to_string(expected) + " bytes of pixels");
   }
-  s.hu.resize(count);
-  std::int16_t* out = s.hu.data();
   switch (bits) {
     case 8:
       decode_slice<std::uint8_t>(buffer.data(), count, format, s.slope, s.intercept, out);
@@ -508,6 +508,30 @@ void read_pixels(Slice& s) {
     default:
       decode_slice<std::uint32_t>(buffer.data(), count, format, s.slope, s.intercept, out);
       break;
+  }
+}
+
+// Rearranges slices in place so that slice k becomes the one stored at order[k], following
+// each permutation cycle with one slice of scratch (the volume is never copied whole).
+void permute_slices(std::vector<std::int16_t>& data, std::size_t per_slice,
+                    const std::vector<std::size_t>& order) {
+  std::vector<bool> placed(order.size(), false);
+  std::vector<std::int16_t> held(per_slice);
+  const auto slice = [&](std::size_t k) {
+    return data.begin() + static_cast<std::ptrdiff_t>(k * per_slice);
+  };
+  for (std::size_t start = 0; start < order.size(); ++start) {
+    if (placed[start] || order[start] == start) continue;
+    std::copy(slice(start), slice(start) + static_cast<std::ptrdiff_t>(per_slice), held.begin());
+    std::size_t k = start;
+    while (order[k] != start) {
+      std::copy(slice(order[k]), slice(order[k]) + static_cast<std::ptrdiff_t>(per_slice),
+                slice(k));
+      placed[k] = true;
+      k = order[k];
+    }
+    std::copy(held.begin(), held.end(), slice(k));
+    placed[k] = true;
   }
 }
 
@@ -522,12 +546,24 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
   auto series = scan_folder(folder);
   std::vector<Slice> slices = choose_series(folder, series, options);
   check_headers(folder, slices);
-  for (Slice& s : slices) read_pixels(s);
+  // Pixels before geometry, so that a file cut short is reported as truncated rather than as
+  // lacking some tag. They land in file order and are put in slice order after the sort.
+  CtImage image;
+  const std::size_t per_slice = static_cast<std::size_t>(slices.front().rows) *
+                                static_cast<std::size_t>(slices.front().columns);
+  image.hu.data.resize(per_slice * slices.size());
+  std::vector<char> scratch;
+  for (std::size_t n = 0; n < slices.size(); ++n) {
+    slices[n].file_order = n;
+    read_pixels(slices[n], scratch, image.hu.data.data() + n * per_slice);
+  }
   for (Slice& s : slices) parse_geometry(s);
   const double step = check_and_sort_stack(folder, slices);
+  std::vector<std::size_t> order(slices.size());
+  for (std::size_t k = 0; k < slices.size(); ++k) order[k] = slices[k].file_order;
+  permute_slices(image.hu.data, per_slice, order);
 
   const Slice& first = slices.front();
-  CtImage image;
   VolumeGeometry& g = image.hu.geometry;
   g.dims = {first.columns, first.rows, static_cast<std::int64_t>(slices.size())};
   g.spacing_mm = Eigen::Vector3d(first.column_spacing, first.row_spacing, step);
@@ -537,14 +573,6 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
   direction.col(1) = first.column;
   direction.col(2) = first.row.cross(first.column);
   g.direction = nearest_orthonormal(direction);
-
-  const std::size_t per_slice = static_cast<std::size_t>(first.rows) * first.columns;
-  image.hu.data.resize(per_slice * slices.size());
-  for (std::size_t k = 0; k < slices.size(); ++k) {
-    std::copy(slices[k].hu.begin(), slices[k].hu.end(),
-              image.hu.data.begin() + static_cast<std::ptrdiff_t>(k * per_slice));
-    std::vector<std::int16_t>().swap(slices[k].hu);  // keeps the peak near one volume
-  }
 
   CtMetadata& m = image.metadata;
   m.format = "dicom";

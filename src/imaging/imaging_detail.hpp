@@ -11,11 +11,11 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <type_traits>
 #include <filesystem>
 #include <limits>
 #include <string>
 #include <system_error>
+#include <type_traits>
 
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
@@ -46,6 +46,18 @@ inline std::string describe(const std::filesystem::path& path) {
 CtImage read_dicom_folder(const std::filesystem::path& folder, const CtReadOptions& options);
 CtImage read_nifti(const std::filesystem::path& path);
 CtImage read_metaimage(const std::filesystem::path& path);
+
+// A header that claims more voxels than this is refused before anything is allocated: 2^31
+// voxels (4 GiB of HU) is 16 times a large hip CT, so only a corrupt header reaches it.
+constexpr std::int64_t kMaxVoxels = std::int64_t{1} << 31;
+
+inline void check_voxel_count(const std::filesystem::path& path, const VolumeGeometry& g) {
+  if (g.dims[0] * g.dims[1] * g.dims[2] > kMaxVoxels) {
+    fail(path, "the header claims " + std::to_string(g.dims[0]) + " x " +
+                   std::to_string(g.dims[1]) + " x " + std::to_string(g.dims[2]) +
+                   " voxels; expected at most 2^31 (a corrupt header?)");
+  }
+}
 
 // Rounds to the nearest integer and clamps into int16: HU beyond the int16 range only occur
 // with unusual rescale values, and saturating keeps metal and air at the extremes.
@@ -91,27 +103,30 @@ void stored_to_hu(const std::filesystem::path& path, const unsigned char* raw, s
   for (std::size_t n = 0; n < count; ++n) {
     const double hu = static_cast<double>(load(n)) * slope + inter;
     if (!std::isfinite(hu)) {
-      throw InputError(describe(path) + ": voxel " + std::to_string(n) + " is " +
-                       std::to_string(hu) + "; expected finite Hounsfield units");
+      throw InputError(describe(path) + ": a voxel value is " + std::to_string(hu) +
+                       "; expected finite Hounsfield units");
     }
     out[n] = clamp_hu(hu);
   }
 }
 
-// The shortest text that reads back as exactly `value` (header numbers of NIfTI-free formats).
+// The shortest text that reads back as exactly `value` (MetaImage header numbers).
 inline std::string exact_number(double value) {
   char buffer[64];
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value + 0.0);
   return std::string(buffer, result.ptr);
 }
 
-// A number for messages: at most 4 significant digits ("1.25", "0.703").
-inline std::string short_number(double value) {
+// A number for messages: at most `digits` significant digits ("1.25", "0.703").
+inline std::string short_number(double value, int digits = 4) {
   char buffer[64];
-  const auto result =
-      std::to_chars(buffer, buffer + sizeof buffer, value + 0.0, std::chars_format::general, 4);
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value + 0.0,
+                                    std::chars_format::general, digits);
   return std::string(buffer, result.ptr);
 }
+
+// A position in mm for messages, to 0.01 mm over a scanner's range ("-403.25").
+inline std::string position_number(double value) { return short_number(value, 7); }
 
 // Largest |D^T D - I| entry: 0 for an orthonormal direction matrix.
 inline double orthonormality_error(const Eigen::Matrix3d& direction) {

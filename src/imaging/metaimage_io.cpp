@@ -122,6 +122,13 @@ std::vector<unsigned char> read_bytes(const fs::path& path, const fs::path& data
                                       std::streamoff start, std::size_t size) {
   std::ifstream in(data_file, std::ios::binary);
   if (!in) fail(path, "the data file '" + data_file.string() + "' cannot be opened");
+  std::error_code ec;
+  const auto file_size = fs::file_size(data_file, ec);
+  if (ec || start < 0 || static_cast<std::uint64_t>(start) + size > file_size) {
+    fail(path, "the voxel data in '" + data_file.filename().string() + "' is truncated: " +
+                   std::to_string(size) + " bytes from byte " + std::to_string(start) +
+                   " are needed but the file has " + std::to_string(ec ? 0 : file_size));
+  }
   in.seekg(start);
   std::vector<unsigned char> bytes(size);
   in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size));
@@ -164,36 +171,50 @@ std::vector<unsigned char> inflate_exact(const fs::path& path, std::vector<unsig
   return out;
 }
 
-void convert_voxels(const fs::path& path, const ElementType& type,
-                    const std::vector<unsigned char>& raw, bool swap,
-                    std::vector<std::int16_t>& out) {
+void convert_voxels(const fs::path& path, const ElementType& type, const unsigned char* raw,
+                    std::size_t count, bool swap, std::int16_t* out) {
   switch (type.bytes * 16 + type.kind) {
     case 1 * 16 + 'i':
-      stored_to_hu<std::int8_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::int8_t>(path, raw, count, swap, 1, 0, out);
     case 1 * 16 + 'u':
-      stored_to_hu<std::uint8_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::uint8_t>(path, raw, count, swap, 1, 0, out);
     case 2 * 16 + 'i':
-      stored_to_hu<std::int16_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::int16_t>(path, raw, count, swap, 1, 0, out);
     case 2 * 16 + 'u':
-      stored_to_hu<std::uint16_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::uint16_t>(path, raw, count, swap, 1, 0, out);
     case 4 * 16 + 'i':
-      stored_to_hu<std::int32_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::int32_t>(path, raw, count, swap, 1, 0, out);
     case 4 * 16 + 'u':
-      stored_to_hu<std::uint32_t>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<std::uint32_t>(path, raw, count, swap, 1, 0, out);
     case 4 * 16 + 'f':
-      stored_to_hu<float>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<float>(path, raw, count, swap, 1, 0, out);
     case 8 * 16 + 'f':
-      stored_to_hu<double>(path, raw.data(), out.size(), swap, 1.0, 0.0, out.data());
-      break;
+      return stored_to_hu<double>(path, raw, count, swap, 1, 0, out);
     default:
       fail(path, "unsupported element size");
+  }
+}
+
+// Uncompressed voxels, read and converted in chunks so that the stored values never exist in
+// memory all at once.
+void read_raw_voxels(const fs::path& path, const fs::path& data_file, std::streamoff start,
+                     const ElementType& type, bool swap, std::vector<std::int16_t>& out) {
+  std::ifstream in(data_file, std::ios::binary);
+  if (!in) fail(path, "the data file '" + data_file.string() + "' cannot be opened");
+  in.seekg(start);
+  const std::size_t bytes = static_cast<std::size_t>(type.bytes);
+  const std::size_t chunk = std::min<std::size_t>(out.size(), 1 << 20);
+  std::vector<unsigned char> raw(chunk * bytes);
+  for (std::size_t done = 0; done < out.size(); done += chunk) {
+    const std::size_t n = std::min(chunk, out.size() - done);
+    in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(n * bytes));
+    if (static_cast<std::size_t>(in.gcount()) != n * bytes) {
+      fail(path, "the voxel data in '" + data_file.filename().string() +
+                     "' is truncated: it holds " +
+                     std::to_string(done * bytes + static_cast<std::size_t>(in.gcount())) +
+                     " of the " + std::to_string(out.size() * bytes) + " bytes expected");
+    }
+    convert_voxels(path, type, raw.data(), n, swap, out.data() + done);
   }
 }
 
@@ -239,6 +260,7 @@ CtImage read_metaimage(const fs::path& path) {
     }
     g.dims[a] = static_cast<std::int64_t>(dims[a]);
   }
+  check_voxel_count(path, g);
   Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
   if (const std::string* text = field(h, {"TransformMatrix", "Rotation", "Orientation"})) {
     const auto m = numbers(path, "TransformMatrix", *text, 9);
@@ -298,11 +320,15 @@ CtImage read_metaimage(const fs::path& path) {
     }
   }
 
-  std::vector<unsigned char> raw;
+  image.hu.data.resize(count);
   if (compressed) {
     std::size_t packed_size = 0;
     if (const std::string* text = field(h, {"CompressedDataSize"})) {
-      packed_size = static_cast<std::size_t>(numbers(path, "CompressedDataSize", *text, 1)[0]);
+      const double declared = numbers(path, "CompressedDataSize", *text, 1)[0];
+      if (declared < 0) {
+        fail(path, "CompressedDataSize is " + *text + "; expected a byte count >= 0");
+      }
+      packed_size = static_cast<std::size_t>(declared);
     } else {
       std::error_code ec;
       const auto file_size = fs::file_size(data_file, ec);
@@ -312,12 +338,11 @@ CtImage read_metaimage(const fs::path& path) {
       packed_size = static_cast<std::size_t>(file_size) - static_cast<std::size_t>(start);
     }
     std::vector<unsigned char> packed = read_bytes(path, data_file, start, packed_size);
-    raw = inflate_exact(path, packed, size);
+    const std::vector<unsigned char> raw = inflate_exact(path, packed, size);
+    convert_voxels(path, type, raw.data(), count, swap, image.hu.data.data());
   } else {
-    raw = read_bytes(path, data_file, start, size);
+    read_raw_voxels(path, data_file, start, type, swap, image.hu.data);
   }
-  image.hu.data.resize(count);
-  convert_voxels(path, type, raw, swap, image.hu.data);
 
   CtMetadata& m = image.metadata;
   m.format = "metaimage";

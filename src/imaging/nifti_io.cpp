@@ -103,7 +103,7 @@ bool read_exact(const fs::path& path, gzFile file, unsigned char* out, std::size
     if (got < 0) {
       int code = 0;
       const char* message = gzerror(file, &code);
-      fail(path, std::string("the compressed data is corrupt (") + message + ")");
+      fail(path, std::string("the compressed data is corrupt or truncated (") + message + ")");
     }
     if (got == 0) return false;
     out += got;
@@ -127,6 +127,30 @@ class GzReader {
  private:
   gzFile file_;
 };
+
+void convert_voxels(const fs::path& path, int datatype, const unsigned char* raw, std::size_t count,
+                    bool swap, double slope, double inter, std::int16_t* out) {
+  switch (datatype) {
+    case dt_uint8:
+      return stored_to_hu<std::uint8_t>(path, raw, count, swap, slope, inter, out);
+    case dt_int8:
+      return stored_to_hu<std::int8_t>(path, raw, count, swap, slope, inter, out);
+    case dt_int16:
+      return stored_to_hu<std::int16_t>(path, raw, count, swap, slope, inter, out);
+    case dt_uint16:
+      return stored_to_hu<std::uint16_t>(path, raw, count, swap, slope, inter, out);
+    case dt_int32:
+      return stored_to_hu<std::int32_t>(path, raw, count, swap, slope, inter, out);
+    case dt_uint32:
+      return stored_to_hu<std::uint32_t>(path, raw, count, swap, slope, inter, out);
+    case dt_float32:
+      return stored_to_hu<float>(path, raw, count, swap, slope, inter, out);
+    case dt_float64:
+      return stored_to_hu<double>(path, raw, count, swap, slope, inter, out);
+    default:
+      fail(path, "datatype " + std::to_string(datatype) + " is not supported");
+  }
+}
 
 // The quaternion rotation of the qform (NIfTI-1 standard, nifti1.h).
 Eigen::Matrix3d quaternion_rotation(double b, double c, double d) {
@@ -238,6 +262,7 @@ CtImage read_nifti(const fs::path& path) {
     if (a <= 3) g.dims[a - 1] = extent;
   }
 
+  check_voxel_count(path, g);
   const int datatype = h.i16(off_datatype);
   const int bytes = bytes_per_voxel(datatype);
   if (bytes == 0) {
@@ -260,16 +285,23 @@ CtImage read_nifti(const fs::path& path) {
   if (!read_exact(path, file.get(), skip.data(), skip.size())) {
     fail(path, "the file is truncated: it ends before vox_offset " + short_number(vox_offset));
   }
+  // Read and convert in chunks: the stored voxels never exist in memory all at once.
   const std::size_t count = static_cast<std::size_t>(g.voxel_count());
-  const std::size_t size = count * static_cast<std::size_t>(bytes);
-  std::vector<unsigned char> raw(size);
-  if (!read_exact(path, file.get(), raw.data(), size)) {
-    int code = 0;
-    const char* message = gzerror(file.get(), &code);
-    fail(path, "the file is truncated: the voxel data is shorter than the " + std::to_string(size) +
-                   " bytes that " + std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) +
-                   " x " + std::to_string(g.dims[2]) + " voxels need" +
-                   (code != Z_OK ? std::string(" (") + message + ")" : ""));
+  const std::size_t chunk = std::min<std::size_t>(count, 1 << 20);
+  std::vector<unsigned char> raw(chunk * static_cast<std::size_t>(bytes));
+  image.hu.data.resize(count);
+  for (std::size_t done = 0; done < count; done += chunk) {
+    const std::size_t n = std::min(chunk, count - done);
+    if (!read_exact(path, file.get(), raw.data(), n * static_cast<std::size_t>(bytes))) {
+      int code = 0;
+      const char* message = gzerror(file.get(), &code);
+      fail(path, "the file is truncated: the voxel data is shorter than the " +
+                     std::to_string(count * static_cast<std::size_t>(bytes)) + " bytes that " +
+                     std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) + " x " +
+                     std::to_string(g.dims[2]) + " voxels need" +
+                     (code != Z_OK ? std::string(" (") + message + ")" : ""));
+    }
+    convert_voxels(path, datatype, raw.data(), n, swap, slope, inter, image.hu.data.data() + done);
   }
   // Reading on to the end makes zlib check the gzip trailer (CRC), catching a cut-off tail.
   unsigned char probe[64];
@@ -277,36 +309,6 @@ CtImage read_nifti(const fs::path& path) {
     int code = 0;
     const char* message = gzerror(file.get(), &code);
     fail(path, std::string("the compressed data is corrupt or truncated (") + message + ")");
-  }
-
-  image.hu.data.resize(count);
-  switch (datatype) {
-    case dt_uint8:
-      stored_to_hu<std::uint8_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_int8:
-      stored_to_hu<std::int8_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_int16:
-      stored_to_hu<std::int16_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_uint16:
-      stored_to_hu<std::uint16_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_int32:
-      stored_to_hu<std::int32_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_uint32:
-      stored_to_hu<std::uint32_t>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_float32:
-      stored_to_hu<float>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    case dt_float64:
-      stored_to_hu<double>(path, raw.data(), count, swap, slope, inter, image.hu.data.data());
-      break;
-    default:
-      break;
   }
 
   CtMetadata& m = image.metadata;

@@ -41,8 +41,8 @@ void validate(const PhantomSpec& spec) {
   check_range("blur_mm", spec.blur_mm, 0.0, 20.0);
   if (spec.nx < 1 || spec.ny < 1 || spec.nz < 1 || spec.nx > 4096 || spec.ny > 4096 ||
       spec.nz > 4096) {
-    throw ConfigError(fmt::format("phantom: dimensions {} x {} x {} must be 1..4096 each",
-                                  spec.nx, spec.ny, spec.nz));
+    throw ConfigError(fmt::format("phantom: dimensions {} x {} x {} must be 1..4096 each", spec.nx,
+                                  spec.ny, spec.nz));
   }
 }
 

@@ -78,9 +78,7 @@ double Capsule::sdf(const Vec& p) const {
   return (p - (a + t * ab)).norm() - r;
 }
 
-Box Capsule::bounds() const {
-  return {a.cwiseMin(b).array() - r, a.cwiseMax(b).array() + r};
-}
+Box Capsule::bounds() const { return {a.cwiseMin(b).array() - r, a.cwiseMax(b).array() + r}; }
 
 double OrientedBox::sdf(const Vec& p) const {
   const Vec local = axes.transpose() * (p - c);
@@ -116,13 +114,13 @@ HipGeometry build_geometry(const PhantomSpec& spec, const VolumeGeometry& grid) 
   g.shell_radius = g.socket_radius + 12.0;
   g.fossa_half_angle_rad = 20.0 * k_deg;
 
-  const Vec size = grid.spacing_mm.cwiseProduct(
-      Vec(static_cast<double>(grid.dims[0]), static_cast<double>(grid.dims[1]),
-          static_cast<double>(grid.dims[2])));
-  const Vec centre = grid.origin_mm + 0.5 * grid.spacing_mm.cwiseProduct(
-                                               Vec(static_cast<double>(grid.dims[0] - 1),
-                                                   static_cast<double>(grid.dims[1] - 1),
-                                                   static_cast<double>(grid.dims[2] - 1)));
+  const Vec size = grid.spacing_mm.cwiseProduct(Vec(static_cast<double>(grid.dims[0]),
+                                                    static_cast<double>(grid.dims[1]),
+                                                    static_cast<double>(grid.dims[2])));
+  const Vec centre = grid.origin_mm +
+                     0.5 * grid.spacing_mm.cwiseProduct(Vec(static_cast<double>(grid.dims[0] - 1),
+                                                            static_cast<double>(grid.dims[1] - 1),
+                                                            static_cast<double>(grid.dims[2] - 1)));
 
   // Femur layout relative to C: neck at 130 degrees to a vertical shaft, in the coronal plane.
   const double neck_angle = 40.0 * k_deg;  // below horizontal
@@ -263,10 +261,9 @@ float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
 
   // Pelvis: union of its parts, cut by the opening plane, the socket sphere and the fossa,
   // and kept clear of the neck, shaft and trochanter.
-  double s = std::min({on(part_shell) ? g.shell.sdf(p) : k_far,
-                       on(part_slab) ? g.slab.sdf(p) : k_far,
-                       on(part_ramus) ? g.ramus.sdf(p) : k_far,
-                       on(part_ischium) ? g.ischium.sdf(p) : k_far});
+  double s = std::min(
+      {on(part_shell) ? g.shell.sdf(p) : k_far, on(part_slab) ? g.slab.sdf(p) : k_far,
+       on(part_ramus) ? g.ramus.sdf(p) : k_far, on(part_ischium) ? g.ischium.sdf(p) : k_far});
   if (s < 0) {
     s = std::max({s, g.open_normal.dot(q), g.socket_radius - rq, -fossa_sdf(g, q, rq),
                   k_pelvis_clearance_mm - s_rest});

@@ -1,11 +1,31 @@
 // 6-connected components on runs: a bone mask of tens of millions of voxels is a few hundred
 // thousand runs along the rows, so union-find over runs is far cheaper than over voxels.
+#include <cstring>
 #include <limits>
 #include <numeric>
 
 #include "segmentation/segmentation_detail.hpp"
 
 namespace coxa::seg {
+
+namespace {
+
+// The first index from i on whose voxel is not (set ? non-zero : zero), 8 voxels at a time over
+// long stretches (bone is sparse, background runs are long).
+std::int64_t skip_while(const std::uint8_t* row, std::int64_t i, std::int64_t n, bool set) {
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t word;
+    std::memcpy(&word, row + i, 8);
+    // All eight zero, or (for set) all eight non-zero.
+    const bool uniform = set ? ((word - 0x0101010101010101ull) & ~word & 0x8080808080808080ull) == 0
+                             : word == 0;
+    if (!uniform) break;
+  }
+  while (i < n && ((row[i] != 0) == set)) ++i;
+  return i;
+}
+
+}  // namespace
 
 Runs extract_runs(const std::vector<std::uint8_t>& mask, const Grid& grid, bool foreground,
                   int threads) {
@@ -25,10 +45,10 @@ Runs extract_runs(const std::vector<std::uint8_t>& mask, const Grid& grid, bool 
       std::uint32_t in_row = 0;
       std::int64_t i = 0;
       while (i < n0) {
-        while (i < n0 && ((row[i] != 0) != foreground)) ++i;
+        i = skip_while(row, i, n0, !foreground);
         if (i == n0) break;
         const std::int64_t start = i;
-        while (i < n0 && ((row[i] != 0) == foreground)) ++i;
+        i = skip_while(row, i, n0, foreground);
         b.push_back(static_cast<std::int32_t>(start));
         e.push_back(static_cast<std::int32_t>(i));
         ++in_row;
@@ -142,16 +162,25 @@ std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& l
 }
 
 void paint_runs(const Runs& runs, const Labelling& labels, const std::vector<std::uint8_t>& value,
-                const Grid& grid, std::vector<std::uint8_t>& out, int threads) {
-  const std::int64_t n0 = grid.n[0];
-  for_chunks(grid.rows(), threads, [&](std::int64_t, std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t r = r0; r < r1; ++r)
+                const Grid& grid, std::vector<std::uint8_t>& out, int threads,
+                const Grid* target) {
+  const Grid& t = target ? *target : grid;
+  const Index3 off{t.lo[0] - grid.lo[0], t.lo[1] - grid.lo[1], t.lo[2] - grid.lo[2]};
+  const std::int64_t n1 = grid.n[1];
+  for_chunks(t.rows(), threads, [&](std::int64_t, std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t tr = r0; tr < r1; ++tr) {
+      const std::int64_t tj = tr % t.n[1], tk = tr / t.n[1];
+      const std::int64_t r = (tj + off[1]) + n1 * (tk + off[2]);
+      std::uint8_t* row = out.data() + tr * t.n[0];
       for (std::uint32_t u = runs.row_begin[static_cast<std::size_t>(r)];
            u < runs.row_begin[static_cast<std::size_t>(r) + 1]; ++u) {
         const std::uint8_t v = value[labels.of_run[u]];
         if (v == 0) continue;
-        std::fill(out.begin() + r * n0 + runs.begin[u], out.begin() + r * n0 + runs.end[u], v);
+        const std::int64_t i0 = std::max<std::int64_t>(runs.begin[u] - off[0], 0);
+        const std::int64_t i1 = std::min<std::int64_t>(runs.end[u] - off[0], t.n[0]);
+        if (i0 < i1) std::fill(row + i0, row + i1, v);
       }
+    }
   });
 }
 

@@ -7,7 +7,7 @@ namespace coxa::seg {
 
 std::int64_t fill_cavities(std::vector<std::uint8_t>& mask, const Grid& grid, const Faces& exterior,
                            std::uint8_t value, int threads,
-                           const std::vector<std::uint8_t>* outside) {
+                           const std::vector<std::uint8_t>* within) {
   const Runs runs = extract_runs(mask, grid, /*foreground=*/false, threads);
   const Labelling labels = connect_runs(runs, grid);
   std::vector<std::uint8_t> is_outside(labels.count, 0);
@@ -23,9 +23,9 @@ std::int64_t fill_cavities(std::vector<std::uint8_t>& mask, const Grid& grid, co
       if (row_on_face || (exterior[0][0] && runs.begin[u] == 0) ||
           (exterior[0][1] && runs.end[u] == n0)) {
         out = 1;
-      } else if (outside) {
-        const std::uint8_t* o = outside->data() + r * n0;
-        for (std::int32_t i = runs.begin[u]; i < runs.end[u] && !out; ++i) out = o[i] != 0;
+      } else if (within) {
+        const std::uint8_t* w = within->data() + r * n0;
+        for (std::int32_t i = runs.begin[u]; i < runs.end[u] && !out; ++i) out = w[i] == 0;
       }
     }
   }

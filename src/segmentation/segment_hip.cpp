@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -195,6 +196,10 @@ std::string describe_components(const std::vector<std::int64_t>& sizes, Side sid
                      sizes.size() == 1 ? "" : "s", to_string(side), list);
 }
 
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 [[noreturn]] void throw_not_found(const Attempt& at, Side side) {
   throw InputError(fmt::format(
       "{}; expected a pelvis and a femur ({}; does the field of view hold the {} hip joint, "
@@ -226,7 +231,10 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
   ctx.spacing = ct.geometry.spacing_mm;
   const Side side = options.side;
 
+  const auto t0 = std::chrono::steady_clock::now();
   const VolumeScan scan = scan_volume(ctx);
+  spdlog::debug("segmentation: scanned {} voxels in {:.2f} s: {} bone", ct.data.size(),
+                seconds_since(t0), scan.bone_voxels);
   const std::string check_hint =
       "expected a CT of the hip (is it a CT? check segmentation.bone_threshold_hu)";
   if (scan.bone_voxels == 0)
@@ -243,7 +251,10 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
   Attempt result;
   if (midline) {
     const SideCut cut{*midline + sign * midline_margin_mm, sign};
-    Attempt at = label_box(ctx, extract_bone_box(ctx, scan, cut));
+    const BoneBox box = extract_bone_box(ctx, scan, cut);
+    spdlog::debug("segmentation: {} bone voxels on the {} side ({:.2f} s)", box.voxels,
+                  to_string(side), seconds_since(t0));
+    Attempt at = label_box(ctx, box);
     // A femur touching the cut means the midline estimate went through the hip.
     const double extreme = sign > 0 ? at.head.femur_max_x : at.head.femur_min_x;
     if (at.ok && sign * (cut.x_cut - extreme) > 2.0) result = std::move(at);
@@ -253,7 +264,10 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
   }
   if (!result.ok) {
     // One hip in view (or the cut failed): label the whole volume, then check the side.
-    Attempt at = label_box(ctx, extract_bone_box(ctx, scan, std::nullopt));
+    const BoneBox box = extract_bone_box(ctx, scan, std::nullopt);
+    spdlog::debug("segmentation: {} bone voxels in the {} x {} x {} bone box ({:.2f} s)",
+                  box.voxels, box.grid.n[0], box.grid.n[1], box.grid.n[2], seconds_since(t0));
+    Attempt at = label_box(ctx, box);
     if (!at.ok) throw_not_found(cut_attempt ? *cut_attempt : at, side);
     const std::optional<Side> found = side_of(at.head, midline);
     if (found && *found != side)
@@ -287,9 +301,10 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
     report->pelvis_voxels = std::count(result.labels.begin(), result.labels.end(), pelvis);
     report->femur_voxels = std::count(result.labels.begin(), result.labels.end(), femur);
   }
-  spdlog::debug("segmentation: femoral head r = {:.1f} mm at ({:.1f}, {:.1f}, {:.1f}) LPS",
-                result.head.radius_mm, result.head.center.x(), result.head.center.y(),
-                result.head.center.z());
+  spdlog::debug(
+      "segmentation: femoral head r = {:.1f} mm at ({:.1f}, {:.1f}, {:.1f}) LPS; {:.2f} s in all",
+      result.head.radius_mm, result.head.center.x(), result.head.center.y(),
+      result.head.center.z(), seconds_since(t0));
   return out;
 }
 

@@ -104,24 +104,31 @@ struct ComponentStats {
 std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& labels,
                                             const Grid& grid, const Frame& frame);
 
-// out[v] = value[component of v] for every run voxel whose value is non-zero.
+// out[v] = value[component of v] for every run voxel whose value is non-zero. `out` covers
+// `target`, a box inside `grid` (the runs are clipped to it), or `grid` itself when null.
 void paint_runs(const Runs& runs, const Labelling& labels, const std::vector<std::uint8_t>& value,
-                const Grid& grid, std::vector<std::uint8_t>& out, int threads);
+                const Grid& grid, std::vector<std::uint8_t>& out, int threads,
+                const Grid* target = nullptr);
 
 // ---- cavities and distances (fill_cavities.cpp, distance_transform.cpp) ----
 
 // Sets to `value` every background voxel (mask == 0) whose 6-connected background component
-// touches no exterior face and holds no voxel flagged in `outside` (when given): marrow,
-// trabecular spots below the threshold, closed pores. Returns the number of voxels filled.
+// touches no exterior face and, when `within` is given, lies wholly within it (within != 0):
+// marrow, trabecular spots below the threshold, closed pores. Returns the voxels filled.
 std::int64_t fill_cavities(std::vector<std::uint8_t>& mask, const Grid& grid, const Faces& exterior,
                            std::uint8_t value, int threads,
-                           const std::vector<std::uint8_t>* outside = nullptr);
+                           const std::vector<std::uint8_t>* within = nullptr);
 
 // Squared Euclidean distance (mm^2) from each voxel to the nearest voxel with mask == 0;
 // +infinity where the box holds none. Voxels outside the box are not counted as background.
 std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t>& mask,
                                                   const Grid& grid,
                                                   const Eigen::Vector3d& spacing, int threads);
+
+// Erodes the mask (0/1) by one voxel in place: the 6-neighbour cross, or the 26-neighbour cube.
+// Outside the box counts as foreground. `scratch` is resized to the mask and reused.
+void erode(std::vector<std::uint8_t>& mask, const Grid& grid, bool cube, int threads,
+           std::vector<std::uint8_t>& scratch);
 
 // ---- volume scan and the side's bone box (volume_scan.cpp) ----
 
@@ -174,6 +181,7 @@ using SplitValidator = std::function<bool(const Grid& grid, std::vector<std::uin
 struct SplitOutcome {
   bool accepted = false;
   int erosion_steps = 0;
+  std::vector<std::uint8_t> labels;  // the accepted labels on the component's grid
 };
 // `component` (0/1 on `grid`) is one connected bone component holding pelvis and femur. Erodes
 // it (raising the threshold, then shrinking by distance) until it falls apart into a femur part

@@ -8,6 +8,10 @@
 // apart into a femur part (reaching the inferior border) and a pelvis part (reaching higher).
 // Both parts then grow back over the whole component at once, breadth first, so the border
 // between them runs through the middle of whatever joined them.
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
 #include <cmath>
 
 #include "segmentation/segmentation_detail.hpp"
@@ -53,19 +57,23 @@ std::vector<Pair> pick_pairs(const std::vector<ComponentStats>& stats, std::int6
   return pairs;
 }
 
-// The search order: threshold raise (HU) and erosion radius (in the finest voxel spacing),
-// mildest first. Noise bridges go at a radius of one or two voxels; a fused joint space needs
-// the threshold raised towards the cortex; wide erosions, which also cut thin pelvis, come last.
+// The search order: threshold raise (HU) and erosion depth (voxels; odd steps erode by the
+// 6-neighbour cross, even ones by the 26-neighbour cube, which approximates a ball), mildest
+// first. Noise bridges go at a depth of one or two; a joint space fused by the blur needs the
+// threshold raised towards the cortex; deep erosions, which also cut thin pelvis, come last.
 struct Level {
   double raise_hu;
-  double shrink;
+  int depth;
 };
 constexpr Level schedule[] = {
-    {0, 1},   {0, 1.5},   {0, 2},   {0, 3},                 // bridges
-    {150, 0}, {150, 1},   {150, 2},                         // fused joint space
-    {300, 0}, {300, 1},   {300, 2},   {450, 0}, {450, 1}, {450, 2},
-    {600, 0}, {600, 1},   {600, 2},   {800, 0}, {800, 1},
-    {0, 4},   {0, 6},     {300, 3},   {300, 4},             // thick bridges
+    {0, 1},   {0, 2},                         // bridges
+    {150, 0}, {150, 1},                       // fused joint space
+    {300, 0}, {300, 1}, {300, 2},
+    {450, 0}, {450, 1}, {450, 2},
+    {600, 0}, {600, 1}, {600, 2},
+    {800, 0}, {800, 1},
+    {0, 3},   {0, 4},   {0, 6},               // thick bridges
+    {300, 3}, {300, 4},
 };
 
 std::vector<std::int16_t> gather_hu(const Context& ctx, const Grid& grid) {
@@ -125,6 +133,7 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
                           const std::vector<std::uint8_t>& component,
                           const SplitValidator& validate) {
   SplitOutcome outcome;
+  const auto t0 = std::chrono::steady_clock::now();
   const Faces faces = ctx.exterior_faces(grid);
   const Frame frame = ctx.frame(grid);
   // The domain: the component with its marrow and pores, so a hollow shaft does not erode away.
@@ -145,17 +154,15 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
   std::vector<std::uint8_t> background(grid.count());
   for (std::size_t v = 0; v < background.size(); ++v) background[v] = domain[v] == 0;
   const Faces no_faces{};
-  const double voxel = ctx.spacing.minCoeff();
   int tries = 0;
   constexpr int max_tries = 6;  // splits handed to `validate`: each costs a regrowth
-  std::vector<std::uint8_t> level, seeds(grid.count()), labels(grid.count());
-  std::vector<float> d2;
+  std::vector<std::uint8_t> level, seeds, labels(grid.count());
   double level_raise = -1;
+  int seeds_depth = 0;
   bool level_usable = false;
   for (const Level& step : schedule) {
     if (step.raise_hu != level_raise) {
       level_raise = step.raise_hu;
-      d2.clear();
       if (step.raise_hu == 0) {
         level = domain;
       } else {
@@ -168,24 +175,30 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
       }
       // Past the cortex little is left: no split at this threshold means nothing.
       level_usable = count_set(level) >= domain_voxels / 5;
+      seeds = level;
+      seeds_depth = 0;
     }
     if (!level_usable) continue;
     ++outcome.erosion_steps;
-    const double r = step.shrink * voxel;
-    if (step.shrink > 0) {
-      if (d2.empty()) d2 = squared_distance_to_background(level, grid, ctx.spacing, ctx.threads);
-      const auto r2 = static_cast<float>(r * r);
-      for (std::size_t v = 0; v < seeds.size(); ++v) seeds[v] = level[v] != 0 && d2[v] > r2;
-    } else {
-      seeds = level;
-    }
+    for (; seeds_depth < step.depth; ++seeds_depth)
+      erode(seeds, grid, /*cube=*/seeds_depth % 2 == 1, ctx.threads);
     const std::int64_t seed_voxels = count_set(seeds);
     if (seed_voxels < domain_voxels / 10) continue;
     const Runs runs = extract_runs(seeds, grid, true, ctx.threads);
     const Labelling pieces = connect_runs(runs, grid);
-    if (pieces.count < 2) continue;
     const auto stats = component_stats(runs, pieces, grid, frame);
-    const auto pairs = pick_pairs(stats, seed_voxels, bottom_z, 10.0 + r);
+    if (spdlog::should_log(spdlog::level::trace)) {
+      std::vector<std::int64_t> sizes;
+      for (const auto& st : stats) sizes.push_back(st.voxels);
+      std::sort(sizes.rbegin(), sizes.rend());
+      if (sizes.size() > 4) sizes.resize(4);
+      spdlog::trace("split: +{} HU, depth {}: {} seed voxels in {} pieces (largest {}) at {:.2f} s",
+                    step.raise_hu, step.depth, seed_voxels, pieces.count, fmt::join(sizes, ", "),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    if (pieces.count < 2) continue;
+    const auto pairs =
+        pick_pairs(stats, seed_voxels, bottom_z, 10.0 + step.depth * ctx.spacing.maxCoeff());
     for (std::size_t p = 0; p < std::min<std::size_t>(pairs.size(), 2); ++p) {
       std::vector<std::uint8_t> value(pieces.count, 0);
       value[pairs[p].femur] = femur;

@@ -222,12 +222,14 @@ TEST(CtIo, DicomSkipsNonDicomFilesAndReadsShuffledNames) {
   const auto written = root / "written";
   const coxa::HuVolume volume = test_volume(true);
   coxa::write_dicom_series(volume, written);
-  // File names in reverse order of position: the reader must sort by position, not by name.
+  // File names in a scrambled order (several permutation cycles): the reader must sort by
+  // position, not by name.
   const auto folder = root / "series";
   fs::create_directories(folder);
   const auto files = files_in(written);
+  ASSERT_EQ(files.size(), 16u);
   for (std::size_t n = 0; n < files.size(); ++n) {
-    fs::copy_file(files[n], folder / ("Z" + std::to_string(1000 - n)));
+    fs::copy_file(files[n], folder / ("Z" + std::to_string(100 + (5 * n + 3) % 16)));
   }
   write_bytes(folder / "README.txt", "exported by hand\n");
   write_bytes(folder / "notes.dcm", std::string(300, 'x'));  // .dcm but not DICOM
@@ -530,34 +532,4 @@ TEST(CtIo, ReadsTotalSegmentatorExample) {
   EXPECT_LT(*high, 4000);
   EXPECT_EQ(*low, -1207);  // int32 values pass through unchanged
   EXPECT_EQ(*high, 3382);
-}
-
-// Timing of the full-size case; run with --gtest_also_run_disabled_tests.
-TEST(CtIo, DISABLED_FullSizeSeriesTiming) {
-  const auto folder = scratch("dicom-full") / "series";
-  coxa::HuVolume volume = test_volume(false, 512, 512, 250);
-  const auto t0 = std::chrono::steady_clock::now();
-  coxa::write_dicom_series(volume, folder);
-  const auto t1 = std::chrono::steady_clock::now();
-  const coxa::CtImage image = coxa::read_ct(folder);
-  const auto t2 = std::chrono::steady_clock::now();
-  EXPECT_EQ(image.hu.data, volume.data);
-  const auto seconds = [](auto d) { return std::chrono::duration<double>(d).count(); };
-  std::printf("DICOM 512 x 512 x 250: write %.2f s, read %.2f s\n", seconds(t1 - t0),
-              seconds(t2 - t1));
-  EXPECT_LT(seconds(t1 - t0), 10.0);
-  for (const char* name : {"full.nii.gz", "full.nii", "full.mha"}) {
-    const fs::path path = folder.parent_path() / name;
-    const auto w0 = std::chrono::steady_clock::now();
-    if (std::string(name).ends_with(".mha")) {
-      coxa::write_metaimage(volume, path);
-    } else {
-      coxa::write_nifti(volume, path);
-    }
-    const auto w1 = std::chrono::steady_clock::now();
-    EXPECT_EQ(coxa::read_ct(path).hu.data, volume.data);
-    const auto w2 = std::chrono::steady_clock::now();
-    std::printf("%s: write %.2f s, read %.2f s, %.1f MB\n", name, seconds(w1 - w0),
-                seconds(w2 - w1), static_cast<double>(fs::file_size(path)) / 1e6);
-  }
 }
