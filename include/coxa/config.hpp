@@ -60,7 +60,11 @@ struct JointSurfaceConfig {
 
 struct OsteotomyConfig {
   std::string cut = "sphere";                  // "sphere" | "plane" | "cylinder"
-  double radius_mm = 20.0;                     // seed: 40 mm diameter as printed, (0, 200]
+  // The seed prints "diameter 40 mm" in its methods and "40-mm radius" in its results. A
+  // 20 mm radius sphere about the acetabular centre lies inside the socket (radius ~27 mm)
+  // and cuts nothing, so the default is the results' 40 mm radius; radius_mm = 20 expresses
+  // the printed diameter (and is refused as missing the acetabulum on a normal hip).
+  double radius_mm = 40.0;                     // (0, 200]
   std::optional<Eigen::Vector3d> center_mm;    // empty = "acetabulum" (inscribed sphere)
 };
 

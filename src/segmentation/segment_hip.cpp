@@ -57,20 +57,6 @@ struct Attempt {
   int erosion_steps = 0;
 };
 
-std::vector<std::uint8_t> crop(const std::vector<std::uint8_t>& from, const Grid& big,
-                               const Grid& small) {
-  std::vector<std::uint8_t> out(small.count());
-  for (std::int64_t k = 0; k < small.n[2]; ++k)
-    for (std::int64_t j = 0; j < small.n[1]; ++j) {
-      const auto src = from.begin() + static_cast<std::ptrdiff_t>(
-                           big.index(small.lo[0] - big.lo[0], small.lo[1] - big.lo[1] + j,
-                                     small.lo[2] - big.lo[2] + k));
-      std::copy(src, src + small.n[0],
-                out.begin() + static_cast<std::ptrdiff_t>(small.index(0, j, k)));
-    }
-  return out;
-}
-
 // Labels only bone, plus each label's own cavities (not those the two enclose together, such as
 // a joint space closed off at the rim).
 void finish_labels(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& bone,
@@ -121,7 +107,7 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
   if (femurs.size() > 3) femurs.resize(3);
 
   // 1. Pelvis and femur are components of their own.
-  std::vector<std::uint8_t> labels(grid.count());
+  std::vector<std::uint8_t> labels;
   for (auto f : femurs) {
     int tried = 0;
     for (auto p : large) {
@@ -130,7 +116,7 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
       std::vector<std::uint8_t> value(comps.count, 0);
       value[f] = femur;
       value[p] = pelvis;
-      std::fill(labels.begin(), labels.end(), 0);
+      labels.assign(grid.count(), 0);
       paint_runs(runs, comps, value, grid, labels, ctx.threads);
       finish_labels(ctx, grid, box.mask, labels);
       at.head = check_femoral_head(ctx, grid, labels);
@@ -145,16 +131,15 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
       at.why = at.head.why;
     }
   }
+  labels = {};
   // 2. The threshold joins them: split a femur candidate's component.
   for (std::size_t t = 0; t < std::min<std::size_t>(femurs.size(), 2); ++t) {
     const std::size_t f = femurs[t];
     std::vector<std::uint8_t> value(comps.count, 0);
     value[f] = 1;
-    std::vector<std::uint8_t> whole(grid.count(), 0);
-    paint_runs(runs, comps, value, grid, whole, ctx.threads);
     const Grid sub = grid.sub(stats[f].first, stats[f].last, {1, 1, 1});
-    const std::vector<std::uint8_t> component = crop(whole, grid, sub);
-    whole = {};
+    std::vector<std::uint8_t> component(sub.count(), 0);
+    paint_runs(runs, comps, value, grid, component, ctx.threads, &sub);
     const auto validate = [&](const Grid& g, std::vector<std::uint8_t>& split) {
       finish_labels(ctx, g, component, split);
       at.head = check_femoral_head(ctx, g, split);
@@ -163,17 +148,11 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
       if (!at.head.ok) at.why = at.head.why;
       return at.head.ok;
     };
-    std::vector<std::uint8_t> accepted;
-    const auto keep = [&](const Grid& g, std::vector<std::uint8_t>& split) {
-      if (!validate(g, split)) return false;
-      accepted = split;
-      return true;
-    };
-    const SplitOutcome split = split_joined(ctx, sub, component, keep);
+    SplitOutcome split = split_joined(ctx, sub, component, validate);
     if (split.accepted) {
       at.ok = true;
       at.grid = sub;
-      at.labels = std::move(accepted);
+      at.labels = std::move(split.labels);
       at.by_erosion = true;
       at.erosion_steps = split.erosion_steps;
       return at;

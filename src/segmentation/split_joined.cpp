@@ -76,17 +76,20 @@ constexpr Level schedule[] = {
     {300, 3}, {300, 4},
 };
 
-std::vector<std::int16_t> gather_hu(const Context& ctx, const Grid& grid) {
-  std::vector<std::int16_t> hu(grid.count());
-  for_chunks(grid.n[2], ctx.threads, [&](std::int64_t, std::int64_t a, std::int64_t b) {
-    for (std::int64_t k = a; k < b; ++k)
-      for (std::int64_t j = 0; j < grid.n[1]; ++j) {
-        const std::int16_t* src = &ctx.ct->at(grid.lo[0], grid.lo[1] + j, grid.lo[2] + k);
-        std::copy(src, src + grid.n[0],
-                  hu.begin() + static_cast<std::ptrdiff_t>(grid.index(0, j, k)));
-      }
+// level = domain voxels of HU >= t, read straight from the CT row by row.
+void raised_level(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& domain,
+                  double t, std::vector<std::uint8_t>& level) {
+  level.resize(grid.count());
+  const auto thr = static_cast<std::int32_t>(std::clamp(std::ceil(t), -40000.0, 40000.0));
+  for_chunks(grid.rows(), ctx.threads, [&](std::int64_t, std::int64_t r0, std::int64_t r1) {
+    for (std::int64_t r = r0; r < r1; ++r) {
+      const std::int64_t j = r % grid.n[1], k = r / grid.n[1];
+      const std::int16_t* hu = &ctx.ct->at(grid.lo[0], grid.lo[1] + j, grid.lo[2] + k);
+      const std::uint8_t* d = domain.data() + r * grid.n[0];
+      std::uint8_t* out = level.data() + r * grid.n[0];
+      for (std::int64_t i = 0; i < grid.n[0]; ++i) out[i] = (d[i] != 0) & (hu[i] >= thr);
+    }
   });
-  return hu;
 }
 
 }  // namespace
@@ -148,15 +151,10 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
     bottom_z = stats.empty() ? 0 : stats[0].min_z;
     for (const auto& s : stats) bottom_z = std::min(bottom_z, s.min_z);
   }
-  std::vector<std::int16_t> hu;  // gathered on the first raised threshold
-  // Where the real background is: a raised threshold hollows the trabecular interiors, which
-  // are refilled unless they open onto it (the joint space does, at the acetabular rim).
-  std::vector<std::uint8_t> background(grid.count());
-  for (std::size_t v = 0; v < background.size(); ++v) background[v] = domain[v] == 0;
   const Faces no_faces{};
   int tries = 0;
   constexpr int max_tries = 6;  // splits handed to `validate`: each costs a regrowth
-  std::vector<std::uint8_t> level, seeds, labels(grid.count());
+  std::vector<std::uint8_t> level, seeds, scratch, labels(grid.count());
   double level_raise = -1;
   int seeds_depth = 0;
   bool level_usable = false;
@@ -166,12 +164,10 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
       if (step.raise_hu == 0) {
         level = domain;
       } else {
-        if (hu.empty()) hu = gather_hu(ctx, grid);
-        const double t = ctx.threshold_hu + step.raise_hu;
-        level.resize(grid.count());
-        for (std::size_t v = 0; v < level.size(); ++v)
-          level[v] = domain[v] != 0 && static_cast<double>(hu[v]) >= t ? 1 : 0;
-        fill_cavities(level, grid, no_faces, 1, ctx.threads, &background);
+        raised_level(ctx, grid, domain, ctx.threshold_hu + step.raise_hu, level);
+        // The raised threshold hollows the trabecular interiors: refill them unless they open
+        // onto the real background (the joint space does, at the acetabular rim).
+        fill_cavities(level, grid, no_faces, 1, ctx.threads, &domain);
       }
       // Past the cortex little is left: no split at this threshold means nothing.
       level_usable = count_set(level) >= domain_voxels / 5;
@@ -181,7 +177,7 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
     if (!level_usable) continue;
     ++outcome.erosion_steps;
     for (; seeds_depth < step.depth; ++seeds_depth)
-      erode(seeds, grid, /*cube=*/seeds_depth % 2 == 1, ctx.threads);
+      erode(seeds, grid, /*cube=*/seeds_depth % 2 == 1, ctx.threads, scratch);
     const std::int64_t seed_voxels = count_set(seeds);
     if (seed_voxels < domain_voxels / 10) continue;
     const Runs runs = extract_runs(seeds, grid, true, ctx.threads);
@@ -208,6 +204,7 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
       grow_labels(domain, grid, labels);
       if (validate(grid, labels)) {
         outcome.accepted = true;
+        outcome.labels = std::move(labels);
         return outcome;
       }
       if (++tries >= max_tries) return outcome;

@@ -113,7 +113,7 @@ Config non_default_config() {
   c.joint_surface.max_gap_mm = 7.25;
   c.joint_surface.max_normal_angle_deg = 45;
   c.osteotomy.cut = "cylinder";
-  c.osteotomy.radius_mm = 40;
+  c.osteotomy.radius_mm = 35;
   c.osteotomy.center_mm = Eigen::Vector3d(-3.5, 2.0 / 3.0, 1e-300);
   c.sweep.anterior_deg = {-20, 30, 2.5};
   c.sweep.lateral_deg = {0, 0, 1};
@@ -146,7 +146,7 @@ TEST(Config, DefaultsMatchHeader) {
   EXPECT_EQ(c.joint_surface.max_gap_mm, 6.0);
   EXPECT_EQ(c.joint_surface.max_normal_angle_deg, 60.0);
   EXPECT_EQ(c.osteotomy.cut, "sphere");
-  EXPECT_EQ(c.osteotomy.radius_mm, 20.0);
+  EXPECT_EQ(c.osteotomy.radius_mm, 40.0);
   EXPECT_FALSE(c.osteotomy.center_mm.has_value());
   expect_same_grid(c.sweep.anterior_deg, {-10, 40, 5}, "anterior");
   expect_same_grid(c.sweep.lateral_deg, {-10, 40, 5}, "lateral");
@@ -197,7 +197,7 @@ max_gap_mm = 8
 max_normal_angle_deg = 75
 [osteotomy]
 cut = "plane"
-radius_mm = 40
+radius_mm = 35
 center = [0, 0, 10]
 [sweep]
 anterior_deg = [-5, 25, 2.5]
@@ -226,7 +226,7 @@ zero_mode_ratio = 0.001
   EXPECT_EQ(c.joint_surface.max_gap_mm, 8.0);
   EXPECT_EQ(c.joint_surface.max_normal_angle_deg, 75.0);
   EXPECT_EQ(c.osteotomy.cut, "plane");
-  EXPECT_EQ(c.osteotomy.radius_mm, 40.0);
+  EXPECT_EQ(c.osteotomy.radius_mm, 35.0);
   expect_same_vec(c.osteotomy.center_mm, Eigen::Vector3d(0, 0, 10), "center");
   expect_same_grid(c.sweep.anterior_deg, {-5, 25, 2.5}, "anterior");
   expect_same_grid(c.sweep.lateral_deg, {0, 30, 10}, "lateral");

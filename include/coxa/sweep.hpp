@@ -1,0 +1,62 @@
+// The sweep: every fragment pose of an anterior x lateral grid, solved in chunks so memory
+// stays bounded for any grid; results stream to a consumer (the HDF5 writer) chunk by chunk.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coxa/config.hpp"
+#include "coxa/contact_solver.hpp"
+#include "coxa/coverage.hpp"
+#include "coxa/osteotomy.hpp"
+
+namespace coxa {
+
+// The angles of a grid range [start, stop] by step (inclusive of stop within 1e-9).
+std::vector<double> grid_values(const GridRange& range);
+
+// Totals of one pose (the per-triangle map goes to `fields` when asked).
+struct PoseOutcome {
+  SolveStatus status = SolveStatus::ok;
+  std::int32_t iterations = 0;
+  double peak_pressure_mpa = 0, mean_pressure_mpa = 0, contact_area_mm2 = 0;
+  Coverage coverage;                 // NaN when the model has no coverage data
+  std::int32_t ambiguous_springs = 0;
+};
+
+struct SweepChunk {
+  std::size_t first_pose = 0;               // flat index: anterior-major (ia * nl + il)
+  std::vector<PoseOutcome> outcomes;        // poses [first_pose, first_pose + size)
+  std::vector<float> pressure_mpa;          // size x m (only when fields were asked for)
+};
+
+struct SweepRequest {
+  const JointModel* model = nullptr;
+  Fragment fragment;
+  MechanicsParams params;                   // the load etc. of the unmoved joint
+  JointSurfaceConfig joint_surface;
+  std::vector<double> anterior_deg, lateral_deg;  // the grid
+  bool fields = false;
+  std::size_t chunk_poses = 1024;           // poses per chunk (memory bound)
+  int threads = 0;                          // CPU threads, 0 = all cores
+  // Coverage of the moved fragment per pose (empty: coverage not computed, NaN written).
+  std::function<Coverage(const Pose&)> coverage;
+};
+
+// Calls `consume` once per chunk, in pose order, from the calling thread; `progress` (if
+// set) after each chunk with (poses done, poses total). A pose that fails is recorded in its
+// outcome's status; the sweep goes on. Returns the backend's description.
+using ChunkConsumer = std::function<void(const SweepChunk&)>;
+using ProgressCallback = std::function<void(std::size_t, std::size_t)>;
+std::string run_sweep_cpu(const SweepRequest& request, const ChunkConsumer& consume,
+                          const ProgressCallback& progress = {});
+
+// One pose with the direct path (posed_model + solve_contact): the reference the fast sweep
+// is checked against, and what `coxa analyze --anterior --lateral` uses.
+ContactResult solve_pose_direct(const JointModel& model, const Fragment& fragment,
+                                const MechanicsParams& params, const JointSurfaceConfig& config,
+                                const Pose& pose, std::vector<std::uint8_t>* kept = nullptr);
+
+}  // namespace coxa

@@ -1,0 +1,100 @@
+// Cuts, poses and the moved joint surface (include/coxa/osteotomy.hpp).
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "coxa/error.hpp"
+#include "coxa/geometry.hpp"
+#include "coxa/osteotomy.hpp"
+#include "coxa/units.hpp"
+
+namespace coxa {
+
+bool Cut::inside(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d d = p - center_mm;
+  switch (shape) {
+    case CutShape::sphere:
+      return d.squaredNorm() < radius_mm * radius_mm;
+    case CutShape::plane:
+      return d.dot(axis) < 0.0;
+    case CutShape::cylinder: {
+      const Eigen::Vector3d radial = d - d.dot(axis) * axis;
+      return radial.squaredNorm() < radius_mm * radius_mm;
+    }
+  }
+  return false;
+}
+
+Cut cut_from_config(const OsteotomyConfig& config, const JointModel& model) {
+  Cut cut;
+  if (config.cut == "sphere") cut.shape = CutShape::sphere;
+  else if (config.cut == "plane") cut.shape = CutShape::plane;
+  else if (config.cut == "cylinder") cut.shape = CutShape::cylinder;
+  else
+    throw ConfigError(fmt::format("osteotomy.cut = \"{}\"; expected sphere, plane or cylinder",
+                                  config.cut));
+  cut.radius_mm = config.radius_mm;
+  cut.center_mm = config.center_mm ? *config.center_mm
+                                   : model.acetabulum_center_mm.value_or(model.head_center_mm);
+  // Plane: the fragment is lateral of a sagittal plane through the centre. Cylinder: an
+  // anterior-posterior axis through the centre (the fragment is the disc around it).
+  cut.axis = cut.shape == CutShape::cylinder ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(-1, 0, 0);
+  return cut;
+}
+
+Eigen::Matrix3d pose_rotation(const Pose& pose) {
+  const Eigen::Matrix3d ant =
+      Eigen::AngleAxisd(-deg_to_rad(pose.anterior_deg), Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d lat =
+      Eigen::AngleAxisd(deg_to_rad(pose.lateral_deg), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d ax =
+      Eigen::AngleAxisd(deg_to_rad(pose.axial_deg), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return ax * lat * ant;
+}
+
+JointModel posed_model(const JointModel& model, const Fragment& fragment, const Pose& pose,
+                       const JointSurfaceConfig& config, std::vector<std::uint8_t>* kept) {
+  const JointSurface& s = model.surface;
+  const Eigen::Matrix3d r = pose_rotation(pose);
+  const Eigen::Vector3d o = fragment.cut.center_mm;
+  JointModel out = model;
+  JointSurface& t = out.surface;
+  t.vertices_mm.clear();
+  t.triangles.clear();
+  t.normal.clear();
+  t.area_mm2.clear();
+  t.thickness_mm.clear();
+  if (kept) kept->assign(s.size(), 0);
+  std::vector<std::int32_t> map_fixed(s.vertices_mm.size(), -1), map_moved(s.vertices_mm.size(), -1);
+  auto vertex = [&](std::int32_t v, bool moves) {
+    auto& slot = (moves ? map_moved : map_fixed)[static_cast<std::size_t>(v)];
+    if (slot < 0) {
+      const Eigen::Vector3d p = s.vertices_mm[static_cast<std::size_t>(v)];
+      slot = static_cast<std::int32_t>(t.vertices_mm.size());
+      t.vertices_mm.push_back(moves ? Eigen::Vector3d(o + r * (p - o) + pose.translation_mm) : p);
+    }
+    return slot;
+  };
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    const bool moves = fragment.triangle_moves.empty() || fragment.triangle_moves[e];
+    const Eigen::Vector3d n = moves ? Eigen::Vector3d(r * s.normal[e]) : s.normal[e];
+    Eigen::Vector3d c = s.centroid(e);
+    if (moves) c = o + r * (c - o) + pose.translation_mm;
+    // Thickness from the fixed femoral head, along the moved normal.
+    const auto gap = ray_sphere(c, n, model.head_center_mm, model.head_radius_mm, -1e9);
+    if (!gap || !(*gap > 0.0) || *gap > config.max_gap_mm) continue;
+    std::array<std::int32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) tri[k] = vertex(s.triangles[e][k], moves);
+    t.triangles.push_back(tri);
+    t.normal.push_back(n);
+    t.area_mm2.push_back(s.area_mm2[e]);  // rigid motion keeps the area
+    t.thickness_mm.push_back(*gap);
+    if (kept) (*kept)[e] = 1;
+  }
+  // Recompute areas from the moved vertices so validate() holds to rounding.
+  for (std::size_t e = 0; e < t.size(); ++e)
+    t.area_mm2[e] = 0.5 * (t.vertex(e, 1) - t.vertex(e, 0)).cross(t.vertex(e, 2) - t.vertex(e, 0)).norm();
+  return out;
+}
+
+}  // namespace coxa
