@@ -8,12 +8,21 @@ target_link_libraries(coxa_bench_single_pose PRIVATE coxa_core benchmark::benchm
 add_executable(coxa_bench_prepare_ct bench_prepare_ct.cpp)
 target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_core benchmark::benchmark)
 
+add_executable(coxa_bench_sweep bench_sweep.cpp)
+target_link_libraries(coxa_bench_sweep PRIVATE coxa_core benchmark::benchmark)
+
 if(COXA_BUILD_TESTS)
   add_test(NAME bench_smoke_single_pose
            COMMAND ${CMAKE_COMMAND}
                    -DBENCH=$<TARGET_FILE:coxa_bench_single_pose>
                    -DFILTER=BM_SolvePose/13
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_single_pose.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  add_test(NAME bench_smoke_sweep
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:coxa_bench_sweep>
+                   -DFILTER=BM_Sweep/13/0/1/8
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_sweep.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
   add_test(NAME bench_smoke_prepare_ct
            COMMAND ${CMAKE_COMMAND}

@@ -8,6 +8,7 @@
 
 #include "coxa/error.hpp"
 #include "coxa/sweep.hpp"
+#include "coxa/sweep_tables.hpp"
 #include "sweep/parallel_for.hpp"
 
 namespace coxa {
@@ -57,12 +58,44 @@ std::string run_sweep_cpu(const SweepRequest& req, const ChunkConsumer& consume,
   const std::size_t chunk = std::max<std::size_t>(1, req.chunk_poses);
   const int threads = sweep::resolve_threads(req.threads);
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (req.formulation != "batched" && req.formulation != "direct")
+    throw ConfigError(fmt::format("sweep formulation '{}'; expected batched or direct",
+                                  req.formulation));
+  const bool batched = req.formulation == "batched";
+  SweepTables tables;
+  if (batched) tables = build_sweep_tables(*req.model, req.fragment, req.params);
+  constexpr std::size_t kBatch = 32;  // poses per product: amortises reading the tables
   for (std::size_t first = 0; first < total; first += chunk) {
     SweepChunk out;
     out.first_pose = first;
     const std::size_t count = std::min(chunk, total - first);
     out.outcomes.resize(count);
     if (req.fields) out.pressure_mpa.assign(count * m, 0.0f);
+    auto pose_of = [&](std::size_t flat) {
+      Pose pose;
+      pose.anterior_deg = req.anterior_deg[flat / nl];
+      pose.lateral_deg = req.lateral_deg[flat % nl];
+      return pose;
+    };
+    if (batched) {
+      const std::size_t batches = (count + kBatch - 1) / kBatch;
+      sweep::parallel_for(batches, threads, [&](std::size_t b) {
+        const std::size_t lo = b * kBatch, hi = std::min(count, lo + kBatch);
+        std::vector<Pose> poses;
+        for (std::size_t i = lo; i < hi; ++i) poses.push_back(pose_of(first + i));
+        std::vector<PoseOutcome> outcomes;
+        solve_poses_batched(*req.model, tables, req.params, req.joint_surface, poses, outcomes,
+                            req.fields ? out.pressure_mpa.data() + lo * m : nullptr);
+        for (std::size_t i = lo; i < hi; ++i) {
+          out.outcomes[i] = outcomes[i - lo];
+          out.outcomes[i].coverage =
+              req.coverage ? req.coverage(poses[i - lo]) : Coverage{nan, nan, nan, nan};
+        }
+      });
+      consume(out);
+      if (progress) progress(first + count, total);
+      continue;
+    }
     sweep::parallel_for(count, threads, [&](std::size_t i) {
       const std::size_t flat = first + i;
       Pose pose;
