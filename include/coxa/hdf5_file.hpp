@@ -76,6 +76,15 @@ class File {
   // Writes a hyperslab [offset, offset+count) along every dimension of an existing dataset.
   void write_slab(const std::string& path, const std::vector<float>& data,
                   const std::vector<hsize>& offset, const std::vector<hsize>& count);
+  // The same for float64 and int32 datasets (the sweep's per-pose quantities).
+  void create_f64(const std::string& path, const std::vector<hsize>& dims,
+                  const std::string& units, const Storage& storage);
+  void create_i32(const std::string& path, const std::vector<hsize>& dims,
+                  const std::string& units, const Storage& storage);
+  void write_slab(const std::string& path, const std::vector<double>& data,
+                  const std::vector<hsize>& offset, const std::vector<hsize>& count);
+  void write_slab(const std::string& path, const std::vector<std::int32_t>& data,
+                  const std::vector<hsize>& offset, const std::vector<hsize>& count);
 
   // Attributes on a group or dataset ("/" = the root group).
   void set_attr(const std::string& object_path, const std::string& name, const std::string& value);

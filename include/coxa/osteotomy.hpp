@@ -57,14 +57,27 @@ struct Pose {
   Eigen::Vector3d translation_mm{0, 0, 0};
 };
 
+// Thickness of triangle e of `model` when its centroid has moved to `moved_centroid`: the
+// measured thickness plus the change of its distance from the femoral head centre (or the gap
+// to the head sphere when the model has no measured thickness).
+double moved_thickness(const JointModel& model, std::size_t e, const Eigen::Vector3d& moved_centroid,
+                       const JointSurfaceConfig& config);
+
+// Whether triangle e, moved to centroid c with normal n, still faces the femoral head: its
+// normal within max_normal_angle_deg of the direction to the head centre, or no further from
+// it than in the unmoved model.
+bool still_faces_head(const JointModel& model, std::size_t e, const Eigen::Vector3d& c,
+                      const Eigen::Vector3d& n, const JointSurfaceConfig& config);
+
 // The rotation of a pose, hip frame (see the composition above).
 Eigen::Matrix3d pose_rotation(const Pose& pose);
 
 // The joint model after the fragment is moved by `pose` (the direct, general path): fragment
-// triangles move rigidly (v' = o + R (v - o) + t), normals turn with them, and the thickness is
-// re-measured from the femoral head sphere along the moved normal; triangles whose ray misses
-// the head, or whose gap is <= 0 or > max_gap_mm, leave the femoral articular surface and drop
-// out. `kept` (optional) receives, per original triangle, whether it is in the result.
+// triangles move rigidly (v' = o + R (v - o) + t), normals turn with them, and the thickness
+// becomes the measured thickness plus the change of the triangle's distance from the head
+// centre (so the unmoved pose is the model itself); triangles whose thickness leaves
+// (0, max_gap_mm], or whose normal turns more than max_normal_angle_deg from the direction to
+// the head centre, leave the femoral articular surface and drop out. `kept` (optional) receives, per original triangle, whether it is in the result.
 JointModel posed_model(const JointModel& model, const Fragment& fragment, const Pose& pose,
                        const JointSurfaceConfig& config, std::vector<std::uint8_t>* kept = nullptr);
 

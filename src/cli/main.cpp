@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   cli::register_phantom(app, global, run);
   cli::register_prepare(app, global, run);
   cli::register_analyze(app, global, run);
+  cli::register_sweep(app, global, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

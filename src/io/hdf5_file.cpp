@@ -450,42 +450,78 @@ void File::write_string(const std::string& path, const std::string& value) {
   set_attr(path, "units", std::string());  // every dataset carries units; a string has none
 }
 
-void File::create_f32(const std::string& path, const std::vector<hsize>& dims,
-                      const std::string& units, const Storage& storage) {
+namespace {
+
+// Why: the (na, nl) sweep datasets are filled chunk by chunk like the float fields, so every
+// element type shares the creation defaults and the bounds checks of one slab write.
+template <typename T>
+void create_slab_dataset(File& file, hid_t fid, const std::string& path,
+                         const std::vector<hsize>& dims, const std::string& units,
+                         const Storage& storage) {
   Storage chunked = storage;
   if (chunked.chunk.empty()) {
     // Why: a default of one row along the last axis per chunk, the unit write_slab fills.
     chunked.chunk.assign(dims.size(), 1);
     if (!dims.empty()) chunked.chunk.back() = dims.back();
   }
-  create_dataset(*this, handle_.get(), path, H5T_IEEE_F32LE, dims, chunked);
-  set_attr(path, "units", units);
+  create_dataset(file, fid, path, TypeOf<T>::file(), dims, chunked);
+  file.set_attr(path, "units", units);
 }
 
-void File::write_slab(const std::string& path, const std::vector<float>& data,
-                      const std::vector<hsize>& offset, const std::vector<hsize>& count) {
+template <typename T>
+void write_slab_of(const File& file, hid_t fid, const std::string& path, const std::vector<T>& data,
+                   const std::vector<hsize>& offset, const std::vector<hsize>& count) {
+  const std::filesystem::path& fpath = file.path();
   const std::string what = "dataset " + quoted(path);
-  Handle ds(H5Dopen2(handle_.get(), path.c_str(), H5P_DEFAULT));
-  if (!ds.valid()) write_error(path_, what + " cannot be opened for a slab write");
+  Handle ds(H5Dopen2(fid, path.c_str(), H5P_DEFAULT));
+  if (!ds.valid()) write_error(fpath, what + " cannot be opened for a slab write");
   Handle file_space(H5Dget_space(ds.get()));
   const std::vector<hsize> dims = dims_of(file_space.get());
   if (offset.size() != dims.size() || count.size() != dims.size())
-    write_error(path_, what + " of shape " + shape_text(dims) + ": slab offset/count rank " +
+    write_error(fpath, what + " of shape " + shape_text(dims) + ": slab offset/count rank " +
                            std::to_string(offset.size()) + "/" + std::to_string(count.size()));
   for (std::size_t i = 0; i < dims.size(); ++i)
     if (offset[i] + count[i] > dims[i])
-      write_error(path_, what + " of shape " + shape_text(dims) + ": slab at " +
+      write_error(fpath, what + " of shape " + shape_text(dims) + ": slab at " +
                              shape_text(offset) + " of " + shape_text(count) + " overruns it");
   if (data.size() != element_count(count))
-    write_error(path_, what + ": slab " + shape_text(count) + " given " +
+    write_error(fpath, what + ": slab " + shape_text(count) + " given " +
                            std::to_string(data.size()) + " values");
   if (data.empty()) return;
   Handle mem_space = make_space(count);
   if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, offset.data(), nullptr, count.data(),
                           nullptr) < 0 ||
-      H5Dwrite(ds.get(), H5T_NATIVE_FLOAT, mem_space.get(), file_space.get(), H5P_DEFAULT,
+      H5Dwrite(ds.get(), TypeOf<T>::mem(), mem_space.get(), file_space.get(), H5P_DEFAULT,
                data.data()) < 0)
-    write_error(path_, what + ": slab at " + shape_text(offset) + " cannot be written");
+    write_error(fpath, what + ": slab at " + shape_text(offset) + " cannot be written");
+}
+
+}  // namespace
+
+void File::create_f32(const std::string& path, const std::vector<hsize>& dims,
+                      const std::string& units, const Storage& storage) {
+  create_slab_dataset<float>(*this, handle_.get(), path, dims, units, storage);
+}
+void File::create_f64(const std::string& path, const std::vector<hsize>& dims,
+                      const std::string& units, const Storage& storage) {
+  create_slab_dataset<double>(*this, handle_.get(), path, dims, units, storage);
+}
+void File::create_i32(const std::string& path, const std::vector<hsize>& dims,
+                      const std::string& units, const Storage& storage) {
+  create_slab_dataset<std::int32_t>(*this, handle_.get(), path, dims, units, storage);
+}
+
+void File::write_slab(const std::string& path, const std::vector<float>& data,
+                      const std::vector<hsize>& offset, const std::vector<hsize>& count) {
+  write_slab_of(*this, handle_.get(), path, data, offset, count);
+}
+void File::write_slab(const std::string& path, const std::vector<double>& data,
+                      const std::vector<hsize>& offset, const std::vector<hsize>& count) {
+  write_slab_of(*this, handle_.get(), path, data, offset, count);
+}
+void File::write_slab(const std::string& path, const std::vector<std::int32_t>& data,
+                      const std::vector<hsize>& offset, const std::vector<hsize>& count) {
+  write_slab_of(*this, handle_.get(), path, data, offset, count);
 }
 
 // ---- File: attributes ------------------------------------------------------------------------

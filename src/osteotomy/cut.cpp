@@ -42,6 +42,25 @@ Cut cut_from_config(const OsteotomyConfig& config, const JointModel& model) {
   return cut;
 }
 
+double moved_thickness(const JointModel& model, std::size_t e, const Eigen::Vector3d& moved_centroid,
+                       const JointSurfaceConfig&) {
+  const JointSurface& s = model.surface;
+  const double r_moved = (moved_centroid - model.head_center_mm).norm();
+  if (s.thickness_mm.empty()) return r_moved - model.head_radius_mm;
+  const double r0 = (s.centroid(e) - model.head_center_mm).norm();
+  return s.thickness_mm[e] + (r_moved - r0);
+}
+
+bool still_faces_head(const JointModel& model, std::size_t e, const Eigen::Vector3d& c,
+                      const Eigen::Vector3d& n, const JointSurfaceConfig& config) {
+  const JointSurface& s = model.surface;
+  const double facing = n.dot((model.head_center_mm - c).normalized());
+  const double facing0 = s.normal[e].dot((model.head_center_mm - s.centroid(e)).normalized());
+  // A triangle the model already holds at a steeper angle (a rim sliver) is not dropped for
+  // that angle; only turning further away than both limits takes it out.
+  return facing >= std::min(std::cos(deg_to_rad(config.max_normal_angle_deg)), facing0 - 1e-12);
+}
+
 Eigen::Matrix3d pose_rotation(const Pose& pose) {
   const Eigen::Matrix3d ant =
       Eigen::AngleAxisd(-deg_to_rad(pose.anterior_deg), Eigen::Vector3d::UnitX()).toRotationMatrix();
@@ -80,15 +99,20 @@ JointModel posed_model(const JointModel& model, const Fragment& fragment, const 
     const Eigen::Vector3d n = moves ? Eigen::Vector3d(r * s.normal[e]) : s.normal[e];
     Eigen::Vector3d c = s.centroid(e);
     if (moves) c = o + r * (c - o) + pose.translation_mm;
-    // Thickness from the fixed femoral head, along the moved normal.
-    const auto gap = ray_sphere(c, n, model.head_center_mm, model.head_radius_mm, -1e9);
-    if (!gap || !(*gap > 0.0) || *gap > config.max_gap_mm) continue;
+    // Thickness: the measured one plus the change of the triangle's radial distance from the
+    // fixed femoral head centre, so the unmoved pose keeps exactly the model's thickness (a CT
+    // model measures it bone to bone, which a sphere only approximates). Without a measured
+    // thickness, the gap to the head sphere. A triangle has left the femoral articular
+    // surface when that thickness leaves (0, max_gap_mm] or it no longer faces the head.
+    const double h = moved_thickness(model, e, c, config);
+    if (!(h > 0.0) || h > config.max_gap_mm) continue;
+    if (!still_faces_head(model, e, c, n, config)) continue;
     std::array<std::int32_t, 3> tri{};
     for (int k = 0; k < 3; ++k) tri[k] = vertex(s.triangles[e][k], moves);
     t.triangles.push_back(tri);
     t.normal.push_back(n);
     t.area_mm2.push_back(s.area_mm2[e]);  // rigid motion keeps the area
-    t.thickness_mm.push_back(*gap);
+    t.thickness_mm.push_back(h);
     if (kept) (*kept)[e] = 1;
   }
   // Recompute areas from the moved vertices so validate() holds to rounding.

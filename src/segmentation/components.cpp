@@ -17,8 +17,8 @@ std::int64_t skip_while(const std::uint8_t* row, std::int64_t i, std::int64_t n,
     std::uint64_t word;
     std::memcpy(&word, row + i, 8);
     // All eight zero, or (for set) all eight non-zero.
-    const bool uniform = set ? ((word - 0x0101010101010101ull) & ~word & 0x8080808080808080ull) == 0
-                             : word == 0;
+    const bool uniform =
+        set ? ((word - 0x0101010101010101ull) & ~word & 0x8080808080808080ull) == 0 : word == 0;
     if (!uniform) break;
   }
   while (i < n && ((row[i] != 0) == set)) ++i;
@@ -84,8 +84,10 @@ Labelling connect_runs(const Runs& runs, const Grid& grid) {
   auto unite = [&](std::uint32_t a, std::uint32_t b) {
     a = find(a);
     b = find(b);
-    if (a < b) parent[b] = a;
-    else if (b < a) parent[a] = b;
+    if (a < b)
+      parent[b] = a;
+    else if (b < a)
+      parent[a] = b;
   };
   const auto& rb = runs.row_begin;
   auto merge_rows = [&](std::int64_t r, std::int64_t q) {
@@ -93,8 +95,10 @@ Labelling connect_runs(const Runs& runs, const Grid& grid) {
     std::uint32_t b = rb[static_cast<std::size_t>(q)], be = rb[static_cast<std::size_t>(q) + 1];
     while (a < ae && b < be) {
       if (runs.begin[a] < runs.end[b] && runs.begin[b] < runs.end[a]) unite(a, b);
-      if (runs.end[a] < runs.end[b]) ++a;
-      else ++b;
+      if (runs.end[a] < runs.end[b])
+        ++a;
+      else
+        ++b;
     }
   };
   const std::int64_t n1 = grid.n[1];
@@ -120,16 +124,12 @@ std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& l
                                             const Grid& grid, const Frame& frame) {
   std::vector<ComponentStats> stats(labels.count);
   std::vector<bool> seen(labels.count, false);
-  std::vector<double> sum_x(labels.count, 0.0);
   const Eigen::Vector3d zrow = frame.step.row(2).transpose();
-  const Eigen::Vector3d xrow = frame.step.row(0).transpose();
   const std::int64_t n1 = grid.n[1];
   for (std::int64_t r = 0; r < grid.rows(); ++r) {
     const std::int64_t j = r % n1, k = r / n1;
-    const double z_row = frame.origin.z() + zrow[1] * static_cast<double>(j) +
-                         zrow[2] * static_cast<double>(k);
-    const double x_row = frame.origin.x() + xrow[1] * static_cast<double>(j) +
-                         xrow[2] * static_cast<double>(k);
+    const double z_row =
+        frame.origin.z() + zrow[1] * static_cast<double>(j) + zrow[2] * static_cast<double>(k);
     for (std::uint32_t u = runs.row_begin[static_cast<std::size_t>(r)];
          u < runs.row_begin[static_cast<std::size_t>(r) + 1]; ++u) {
       auto& s = stats[labels.of_run[u]];
@@ -150,20 +150,14 @@ std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& l
       }
       s.min_z = std::min({s.min_z, za, zb});
       s.max_z = std::max({s.max_z, za, zb});
-      const std::int64_t len = i1 - i0 + 1;
-      s.voxels += len;
-      sum_x[labels.of_run[u]] +=
-          static_cast<double>(len) * (x_row + xrow[0] * 0.5 * static_cast<double>(i0 + i1));
+      s.voxels += i1 - i0 + 1;
     }
   }
-  for (std::size_t c = 0; c < stats.size(); ++c)
-    if (stats[c].voxels > 0) stats[c].mean_x = sum_x[c] / static_cast<double>(stats[c].voxels);
   return stats;
 }
 
 void paint_runs(const Runs& runs, const Labelling& labels, const std::vector<std::uint8_t>& value,
-                const Grid& grid, std::vector<std::uint8_t>& out, int threads,
-                const Grid* target) {
+                const Grid& grid, std::vector<std::uint8_t>& out, int threads, const Grid* target) {
   const Grid& t = target ? *target : grid;
   const Index3 off{t.lo[0] - grid.lo[0], t.lo[1] - grid.lo[1], t.lo[2] - grid.lo[2]};
   const std::int64_t n1 = grid.n[1];

@@ -80,7 +80,8 @@ void transform_axis(std::vector<float>& dist, const Grid& grid, int axis, double
           const float* src = dist.data() + base + t * stride + i0;
           for (std::int64_t b = 0; b < bw; ++b) in[static_cast<std::size_t>(b * len + t)] = src[b];
         }
-        for (std::int64_t b = 0; b < bw; ++b) line(in.data() + b * len, len, w2, out.data() + b * len);
+        for (std::int64_t b = 0; b < bw; ++b)
+          line(in.data() + b * len, len, w2, out.data() + b * len);
         for (std::int64_t t = 0; t < len; ++t) {
           float* dst = dist.data() + base + t * stride + i0;
           for (std::int64_t b = 0; b < bw; ++b) dst[b] = out[static_cast<std::size_t>(b * len + t)];
@@ -93,8 +94,8 @@ void transform_axis(std::vector<float>& dist, const Grid& grid, int axis, double
 }  // namespace
 
 std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t>& mask,
-                                                  const Grid& grid,
-                                                  const Eigen::Vector3d& spacing, int threads) {
+                                                  const Grid& grid, const Eigen::Vector3d& spacing,
+                                                  int threads) {
   std::vector<float> dist(grid.count());
   const std::int64_t n0 = grid.n[0];
   const double s0 = spacing[0];
@@ -111,7 +112,8 @@ std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t
       last = -1;
       for (std::int64_t i = n0 - 1; i >= 0; --i) {
         if (m[i] == 0) last = i;
-        if (last >= 0) d[i] = std::min(d[i], static_cast<float>(s0 * static_cast<double>(last - i)));
+        if (last >= 0)
+          d[i] = std::min(d[i], static_cast<float>(s0 * static_cast<double>(last - i)));
         d[i] = d[i] == inf ? inf : d[i] * d[i];
       }
     }

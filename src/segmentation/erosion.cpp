@@ -23,7 +23,7 @@ void erode(std::vector<std::uint8_t>& mask, const Grid& grid, bool cube, int thr
            std::vector<std::uint8_t>& scratch) {
   const std::int64_t n0 = grid.n[0], n1 = grid.n[1], n2 = grid.n[2];
   const std::int64_t s1 = n0, s2 = n0 * n1;
-  scratch.resize(mask.size());
+  if (scratch.size() != mask.size()) assign_buffer(scratch, mask.size());
   std::vector<std::uint8_t>& tmp = scratch;
   // Values are 0/1 throughout, so AND is the minimum.
   for (auto& v : mask) v = v != 0;
@@ -47,7 +47,8 @@ void erode(std::vector<std::uint8_t>& mask, const Grid& grid, bool cube, int thr
   }
   // Cube: separably along x, then y, then z.
   for_chunks(grid.rows(), threads, [&](std::int64_t, std::int64_t r0, std::int64_t r1) {
-    for (std::int64_t r = r0; r < r1; ++r) and_along_row(mask.data() + r * n0, tmp.data() + r * n0, n0);
+    for (std::int64_t r = r0; r < r1; ++r)
+      and_along_row(mask.data() + r * n0, tmp.data() + r * n0, n0);
   });
   for (int axis = 1; axis < 3; ++axis) {
     const std::int64_t stride = axis == 1 ? s1 : s2, len = axis == 1 ? n1 : n2;

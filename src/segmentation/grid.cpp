@@ -1,6 +1,10 @@
 // Boxes of the CT grid and their LPS frames.
 #include "segmentation/segmentation_detail.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace coxa::seg {
 
 Grid Grid::sub(const Index3& first, const Index3& last, const Index3& pad) const {
@@ -33,6 +37,22 @@ Faces Context::exterior_faces(const Grid& grid) const {
   faces[cc_axis][0] = grid.lo[cc_axis] > 0;
   faces[cc_axis][1] = grid.lo[cc_axis] + grid.n[cc_axis] < dims[cc_axis];
   return faces;
+}
+
+void assign_buffer(std::vector<std::uint8_t>& buffer, std::size_t n, std::uint8_t value) {
+#if defined(__linux__)
+  constexpr std::size_t huge = 2u << 20;
+  if (n >= 4 * huge && buffer.capacity() < n) {
+    std::vector<std::uint8_t>().swap(buffer);
+    buffer.reserve(n);
+    // Advice only: where the kernel does not take it, the buffer just faults in 4 KiB pages.
+    const auto begin = reinterpret_cast<std::uintptr_t>(buffer.data());
+    const std::uintptr_t start = (begin + huge - 1) & ~(huge - 1);
+    if (start < begin + n)
+      madvise(reinterpret_cast<void*>(start), begin + n - start, MADV_HUGEPAGE);
+  }
+#endif
+  buffer.assign(n, value);
 }
 
 }  // namespace coxa::seg

@@ -119,8 +119,8 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
           hi[a] = std::max(hi[a], at[a]);
         }
         if (v == femur) {
-          const Eigen::Vector3d p = frame.at(static_cast<double>(i), static_cast<double>(j),
-                                             static_cast<double>(k));
+          const Eigen::Vector3d p =
+              frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
           f_min_z = std::min(f_min_z, p.z());
           f_max_z = std::max(f_max_z, p.z());
           out.femur_min_x = std::min(out.femur_min_x, p.x());
@@ -151,8 +151,8 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
       for (std::int64_t i = 0; i < near.n[0]; ++i)
         not_pelvis[near.index(i, j, k)] =
             labels[grid.index(i + off[0], j + off[1], k + off[2])] == pelvis ? 0 : 1;
-  const std::vector<float> d2 = squared_distance_to_background(not_pelvis, near, ctx.spacing,
-                                                               ctx.threads);
+  const std::vector<float> d2 =
+      squared_distance_to_background(not_pelvis, near, ctx.spacing, ctx.threads);
   const auto is_femur = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
     return i >= 0 && j >= 0 && k >= 0 && i < n[0] && j < n[1] && k < n[2] &&
            labels[grid.index(i, j, k)] == femur;
@@ -167,8 +167,8 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
         if (is_femur(i - 1, j, k) && is_femur(i + 1, j, k) && is_femur(i, j - 1, k) &&
             is_femur(i, j + 1, k) && is_femur(i, j, k - 1) && is_femur(i, j, k + 1))
           continue;
-        pts.push_back(frame.at(static_cast<double>(i), static_cast<double>(j),
-                               static_cast<double>(k)));
+        pts.push_back(
+            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
       }
   if (pts.size() < 30) {
     out.why = fmt::format("only {} femoral surface voxels face the pelvis", pts.size());
@@ -188,7 +188,7 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
   out.rms_mm = s.rms;
   const double inlier_fraction = static_cast<double>(s.inliers) / static_cast<double>(pts.size());
   if (s.inliers < 30 || !(s.r >= 10 && s.r <= 40) || inlier_fraction < 0.5 ||
-      s.rms > std::max(1.5, 1.5 * voxel)) {
+      s.rms > std::max(1.5, 0.6 * voxel)) {
     out.why = fmt::format(
         "the femoral surface facing the pelvis is not a femoral head (sphere fit: radius {:.1f} "
         "mm, rms {:.2f} mm, {:.0f} % of {} points)",
@@ -217,8 +217,8 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
   for (std::int64_t k = bf[2]; k <= bl[2]; ++k)
     for (std::int64_t j = bf[1]; j <= bl[1]; ++j)
       for (std::int64_t i = bf[0]; i <= bl[0]; ++i) {
-        const Eigen::Vector3d p = frame.at(static_cast<double>(i), static_cast<double>(j),
-                                           static_cast<double>(k));
+        const Eigen::Vector3d p =
+            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
         if ((p - s.c).squaredNorm() > rb * rb) continue;
         ++total;
         if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) continue;
@@ -229,6 +229,11 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
   out.femur_fraction = total > 0 ? static_cast<double>(in_femur) / static_cast<double>(total) : 0;
   const double pelvis_fraction =
       total > 0 ? static_cast<double>(in_pelvis) / static_cast<double>(total) : 1;
+  out.summary = fmt::format(
+      "head r {:.1f} mm at ({:.1f}, {:.1f}, {:.1f}), rms {:.2f} mm, {} of {} points, ball {:.0f} % "
+      "femur {:.0f} % pelvis, femur top {:.1f}",
+      s.r, s.c.x(), s.c.y(), s.c.z(), s.rms, s.inliers, pts.size(), 100 * out.femur_fraction,
+      100 * pelvis_fraction, f_max_z);
   if (out.femur_fraction < 0.7 || pelvis_fraction > 0.05) {
     out.why = fmt::format(
         "the sphere fitted to the femoral surface facing the pelvis (radius {:.1f} mm) is not "
@@ -241,20 +246,39 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
                           f_max_z - s.c.z() - s.r);
     return out;
   }
-  // Mean x of the femur's lowest part: the shaft (or the trochanters), lateral of the head.
+  // One pass over the femur: the mean x of its lowest part (the shaft or the trochanters,
+  // lateral of the head), and how much of the femur above the head centre is head. A split
+  // through the neck fits a sphere there too, but leaves most of the femur above it outside.
   double sum_x = 0;
-  std::int64_t count = 0;
+  std::int64_t shaft = 0, above = 0, above_in_head = 0;
+  const double head2 = (s.r + 2.0) * (s.r + 2.0);
   for (std::int64_t k = ff[2]; k <= fl[2]; ++k)
     for (std::int64_t j = ff[1]; j <= fl[1]; ++j)
       for (std::int64_t i = ff[0]; i <= fl[0]; ++i) {
         if (labels[grid.index(i, j, k)] != femur) continue;
-        const Eigen::Vector3d p = frame.at(static_cast<double>(i), static_cast<double>(j),
-                                           static_cast<double>(k));
-        if (p.z() > f_min_z + shaft_band_mm) continue;
-        sum_x += p.x();
-        ++count;
+        const Eigen::Vector3d p =
+            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
+        if (p.z() <= f_min_z + shaft_band_mm) {
+          sum_x += p.x();
+          ++shaft;
+        }
+        if (p.z() > s.c.z()) {
+          ++above;
+          above_in_head += (p - s.c).squaredNorm() <= head2;
+        }
       }
-  out.shaft_x = count > 0 ? sum_x / static_cast<double>(count) : s.c.x();
+  out.shaft_x = shaft > 0 ? sum_x / static_cast<double>(shaft) : s.c.x();
+  const double head_share =
+      above > 0 ? static_cast<double>(above_in_head) / static_cast<double>(above) : 0;
+  out.summary +=
+      fmt::format(", {:.0f} % of the femur above the centre in the head", 100 * head_share);
+  if (head_share < 0.5) {
+    out.why = fmt::format(
+        "the rounded part of the femur (radius {:.1f} mm) is not its head: {:.0f} % of the femur "
+        "above its centre lies outside it",
+        s.r, 100 * (1 - head_share));
+    return out;
+  }
   out.ok = true;
   return out;
 }

@@ -52,7 +52,7 @@ using Faces = std::array<std::array<bool, 2>, 3>;
 struct Context {
   const HuVolume* ct = nullptr;
   int threads = 1;
-  int cc_axis = 2;                 // index axis closest to LPS z (cranio-caudal)
+  int cc_axis = 2;  // index axis closest to LPS z (cranio-caudal)
   double threshold_hu = 200.0;
   Eigen::Vector3d spacing{1, 1, 1};
 
@@ -75,11 +75,16 @@ void for_chunks(std::int64_t n, int threads, Fn&& fn) {
 }
 inline std::int64_t chunk_count(std::int64_t n) { return std::min<std::int64_t>(n, 64); }
 
+// Sizes a large work buffer to n voxels of `value`, asking Linux for transparent huge pages
+// first: faulting in fresh 4 KiB pages costs more than a pass over the buffer.
+void assign_buffer(std::vector<std::uint8_t>& buffer, std::size_t n, std::uint8_t value = 0);
+
 // ---- run-length connected components (components.cpp) ----
 
 // Maximal runs of voxels along axis 0, row by row (row = j + n1 * k).
 struct Runs {
-  std::vector<std::uint32_t> row_begin;  // rows + 1 entries: runs of row r are [row_begin[r], row_begin[r+1])
+  // rows + 1 entries: the runs of row r are [row_begin[r], row_begin[r + 1])
+  std::vector<std::uint32_t> row_begin;
   std::vector<std::int32_t> begin, end;  // [begin, end) along axis 0
   std::size_t size() const { return begin.size(); }
 };
@@ -99,7 +104,6 @@ struct ComponentStats {
   std::int64_t voxels = 0;
   Index3 first{0, 0, 0}, last{0, 0, 0};  // index bounding box in the grid, inclusive
   double min_z = 0, max_z = 0;           // LPS mm over voxel centres
-  double mean_x = 0;                     // LPS mm
 };
 std::vector<ComponentStats> component_stats(const Runs& runs, const Labelling& labels,
                                             const Grid& grid, const Frame& frame);
@@ -122,8 +126,8 @@ std::int64_t fill_cavities(std::vector<std::uint8_t>& mask, const Grid& grid, co
 // Squared Euclidean distance (mm^2) from each voxel to the nearest voxel with mask == 0;
 // +infinity where the box holds none. Voxels outside the box are not counted as background.
 std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t>& mask,
-                                                  const Grid& grid,
-                                                  const Eigen::Vector3d& spacing, int threads);
+                                                  const Grid& grid, const Eigen::Vector3d& spacing,
+                                                  int threads);
 
 // Erodes the mask (0/1) by one voxel in place: the 6-neighbour cross, or the 26-neighbour cube.
 // Outside the box counts as foreground. `scratch` is resized to the mask and reused.
@@ -134,9 +138,9 @@ void erode(std::vector<std::uint8_t>& mask, const Grid& grid, bool cube, int thr
 
 struct VolumeScan {
   std::int64_t bone_voxels = 0;
-  Index3 bone_first{0, 0, 0}, bone_last{0, 0, 0};  // CT index bounding box of bone
-  double x0 = 0;                                    // LPS x of histogram bin 0 (1 mm bins)
-  std::vector<std::int64_t> bone_x, body_x;         // histograms of bone / body (> -500 HU) x
+  Index3 bone_first{0, 0, 0}, bone_last{0, 0, 0};      // CT index bounding box of bone
+  double x0 = 0;                                       // LPS x of histogram bin 0 (1 mm bins)
+  std::vector<std::int64_t> bone_x, body_x;            // histograms of bone / body (> -500 HU) x
   double body_on_low_face = 0, body_on_high_face = 0;  // body fraction of the two lateral faces
 };
 VolumeScan scan_volume(const Context& ctx);
@@ -150,8 +154,8 @@ struct SideCut {
   double sign = 1;
 };
 struct BoneBox {
-  Grid grid;                           // the kept bone's bounding box padded by one voxel
-  std::vector<std::uint8_t> mask;      // 1 bone
+  Grid grid;                       // the kept bone's bounding box padded by one voxel
+  std::vector<std::uint8_t> mask;  // 1 bone
   std::int64_t voxels = 0;
 };
 BoneBox extract_bone_box(const Context& ctx, const VolumeScan& scan,
@@ -161,17 +165,35 @@ BoneBox extract_bone_box(const Context& ctx, const VolumeScan& scan,
 
 struct HeadCheck {
   bool ok = false;
-  std::string why;                     // what failed, for the error message
-  Eigen::Vector3d center{0, 0, 0};     // LPS mm
+  std::string why;                  // what failed, for the error message
+  std::string summary;              // the fit, for the log
+  Eigen::Vector3d center{0, 0, 0};  // LPS mm
   double radius_mm = 0;
   double rms_mm = 0;
-  double femur_fraction = 0;           // of the ball of 0.8 r about the centre
-  double shaft_x = 0;                  // mean LPS x of the femur's lowest 15 mm
+  double femur_fraction = 0;  // of the ball of 0.8 r about the centre
+  double shaft_x = 0;         // mean LPS x of the femur's lowest 15 mm
   double femur_max_x = 0, femur_min_x = 0;
 };
 // Does the femur (label 2) have a rounded head facing the pelvis (label 1)?
 HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
                              const std::vector<std::uint8_t>& labels);
+
+// ---- labelling a bone box (label_box.cpp) ----
+
+struct Attempt {
+  bool ok = false;
+  std::string why;  // why not, for the error message
+  Grid grid;
+  std::vector<std::uint8_t> labels;  // 0 / 1 pelvis / 2 femur on grid
+  HeadCheck head;
+  std::vector<std::int64_t> sizes;  // the sizeable bone components, largest first
+  bool by_erosion = false;
+  int erosion_steps = 0;
+};
+// Pelvis and femur in the box's bone: two components, the femur reaching (nearly) lowest and
+// the pelvis higher, or one component split by split_joined; a candidate counts only where
+// check_femoral_head finds the femoral head.
+Attempt label_box(const Context& ctx, const BoneBox& box);
 
 // ---- splitting a joined pelvis-femur component (split_joined.cpp) ----
 
@@ -181,19 +203,22 @@ using SplitValidator = std::function<bool(const Grid& grid, std::vector<std::uin
 struct SplitOutcome {
   bool accepted = false;
   int erosion_steps = 0;
+  double highest_threshold_hu = 0;   // the highest threshold tried
   std::vector<std::uint8_t> labels;  // the accepted labels on the component's grid
 };
 // `component` (0/1 on `grid`) is one connected bone component holding pelvis and femur. Erodes
-// it (raising the threshold, then shrinking by distance) until it falls apart into a femur part
+// it (raising the threshold, peeling voxel layers) until it falls apart into a femur part
 // reaching the inferior border and a pelvis part reaching higher, regrows both over the
-// component geodesically and hands each such split to `validate` until one is accepted.
+// component (grow_labels) and hands each such split to `validate` until one is accepted.
 SplitOutcome split_joined(const Context& ctx, const Grid& grid,
                           const std::vector<std::uint8_t>& component,
                           const SplitValidator& validate);
 
-// Simultaneous breadth-first growth of labels over domain voxels (6-neighbours): each
-// unlabelled domain voxel gets the label of the seed that reaches it first.
-void grow_labels(const std::vector<std::uint8_t>& domain, const Grid& grid,
+// Grows labels (non-zero seeds) over the domain voxels, 6-neighbour steps, brightest first: a
+// marker watershed of the HU, so each voxel gets the label of the seed it is joined to by the
+// brightest path, and where two labels meet across a valley (a joint space fused by the blur)
+// the border runs along its bottom. Ties go to the seed reached first in index order.
+void grow_labels(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& domain,
                  std::vector<std::uint8_t>& labels);
 
 }  // namespace coxa::seg

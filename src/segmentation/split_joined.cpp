@@ -1,13 +1,14 @@
 // Splitting pelvis and femur where the threshold joins them across the joint space.
 //
 // Two things join them: thin bone-bright bridges (noise, osteophytes, a blurred narrow joint
-// space at a few spots), which an erosion by distance cuts; and a joint space narrower than the
-// blur, which is above the threshold all over the contact but still a valley between two
-// cortical shells, which raising the threshold opens. The search tries thresholds from the
-// given one upwards and, at each, erosion radii from small to large, until the component falls
-// apart into a femur part (reaching the inferior border) and a pelvis part (reaching higher).
-// Both parts then grow back over the whole component at once, breadth first, so the border
-// between them runs through the middle of whatever joined them.
+// space at a few spots), which peeling a voxel layer or two off the bone cuts; and a joint
+// space narrower than the blur, which is above the threshold all over the contact but still a
+// valley between two cortical shells, which raising the threshold opens. The search tries
+// thresholds from the given one upwards and, at each, erosions from shallow to deep, until the
+// component falls apart into a femur part (reaching the inferior border) and a pelvis part
+// (reaching higher); each such split is handed to the caller to check for a femoral head.
+// Both parts then grow back over the whole component at once, brightest voxels first, so the
+// border between them runs along the darkest part of whatever joined them.
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
@@ -66,20 +67,16 @@ struct Level {
   int depth;
 };
 constexpr Level schedule[] = {
-    {0, 1},   {0, 2},                         // bridges
-    {150, 0}, {150, 1},                       // fused joint space
-    {300, 0}, {300, 1}, {300, 2},
-    {450, 0}, {450, 1}, {450, 2},
-    {600, 0}, {600, 1}, {600, 2},
-    {800, 0}, {800, 1},
-    {0, 3},   {0, 4},   {0, 6},               // thick bridges
+    {0, 1},   {0, 2},    // bridges
+    {150, 0}, {150, 1},  // fused joint space
+    {300, 0}, {300, 1}, {300, 2}, {450, 0}, {450, 1}, {450, 2}, {600, 0},
+    {600, 1}, {600, 2}, {800, 0}, {800, 1}, {0, 3},   {0, 4},   {0, 6},  // thick bridges
     {300, 3}, {300, 4},
 };
 
 // level = domain voxels of HU >= t, read straight from the CT row by row.
 void raised_level(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& domain,
                   double t, std::vector<std::uint8_t>& level) {
-  level.resize(grid.count());
   const auto thr = static_cast<std::int32_t>(std::clamp(std::ceil(t), -40000.0, 40000.0));
   for_chunks(grid.rows(), ctx.threads, [&](std::int64_t, std::int64_t r0, std::int64_t r1) {
     for (std::int64_t r = r0; r < r1; ++r) {
@@ -94,44 +91,6 @@ void raised_level(const Context& ctx, const Grid& grid, const std::vector<std::u
 
 }  // namespace
 
-void grow_labels(const std::vector<std::uint8_t>& domain, const Grid& grid,
-                 std::vector<std::uint8_t>& labels) {
-  const std::int64_t n0 = grid.n[0], n1 = grid.n[1], n2 = grid.n[2];
-  const std::int64_t s1 = n0, s2 = n0 * n1;
-  std::vector<std::uint32_t> queue;
-  const auto open = [&](std::size_t u) { return domain[u] != 0 && labels[u] == 0; };
-  // Only seed voxels with an unlabelled domain neighbour can spread; queued in index order they
-  // spread exactly as all seeds would.
-  for (std::int64_t k = 0; k < n2; ++k)
-    for (std::int64_t j = 0; j < n1; ++j)
-      for (std::int64_t i = 0; i < n0; ++i) {
-        const std::size_t v = grid.index(i, j, k);
-        if (labels[v] == 0) continue;
-        if ((i > 0 && open(v - 1)) || (i + 1 < n0 && open(v + 1)) ||
-            (j > 0 && open(v - s1)) || (j + 1 < n1 && open(v + s1)) ||
-            (k > 0 && open(v - s2)) || (k + 1 < n2 && open(v + s2)))
-          queue.push_back(static_cast<std::uint32_t>(v));
-      }
-  for (std::size_t head = 0; head < queue.size(); ++head) {
-    const std::size_t v = queue[head];
-    const std::int64_t i = static_cast<std::int64_t>(v % static_cast<std::size_t>(n0));
-    const std::int64_t rest = static_cast<std::int64_t>(v / static_cast<std::size_t>(n0));
-    const std::int64_t j = rest % n1, k = rest / n1;
-    const std::uint8_t label = labels[v];
-    const auto visit = [&](std::size_t u) {
-      if (!open(u)) return;
-      labels[u] = label;
-      queue.push_back(static_cast<std::uint32_t>(u));
-    };
-    if (i > 0) visit(v - 1);
-    if (i + 1 < n0) visit(v + 1);
-    if (j > 0) visit(v - s1);
-    if (j + 1 < n1) visit(v + s1);
-    if (k > 0) visit(v - s2);
-    if (k + 1 < n2) visit(v + s2);
-  }
-}
-
 SplitOutcome split_joined(const Context& ctx, const Grid& grid,
                           const std::vector<std::uint8_t>& component,
                           const SplitValidator& validate) {
@@ -140,7 +99,9 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
   const Faces faces = ctx.exterior_faces(grid);
   const Frame frame = ctx.frame(grid);
   // The domain: the component with its marrow and pores, so a hollow shaft does not erode away.
-  std::vector<std::uint8_t> domain = component;
+  std::vector<std::uint8_t> domain;
+  assign_buffer(domain, grid.count());
+  std::copy(component.begin(), component.end(), domain.begin());
   fill_cavities(domain, grid, faces, 1, ctx.threads);
   const std::int64_t domain_voxels = count_set(domain);
   double bottom_z = 0;
@@ -154,7 +115,8 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
   const Faces no_faces{};
   int tries = 0;
   constexpr int max_tries = 6;  // splits handed to `validate`: each costs a regrowth
-  std::vector<std::uint8_t> level, seeds, scratch, labels(grid.count());
+  std::vector<std::uint8_t> level, seeds, scratch, labels;
+  for (auto* buffer : {&level, &seeds, &scratch, &labels}) assign_buffer(*buffer, grid.count());
   double level_raise = -1;
   int seeds_depth = 0;
   bool level_usable = false;
@@ -162,7 +124,7 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
     if (step.raise_hu != level_raise) {
       level_raise = step.raise_hu;
       if (step.raise_hu == 0) {
-        level = domain;
+        std::copy(domain.begin(), domain.end(), level.begin());
       } else {
         raised_level(ctx, grid, domain, ctx.threshold_hu + step.raise_hu, level);
         // The raised threshold hollows the trabecular interiors: refill them unless they open
@@ -171,11 +133,13 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
       }
       // Past the cortex little is left: no split at this threshold means nothing.
       level_usable = count_set(level) >= domain_voxels / 5;
-      seeds = level;
+      std::copy(level.begin(), level.end(), seeds.begin());
       seeds_depth = 0;
     }
     if (!level_usable) continue;
     ++outcome.erosion_steps;
+    outcome.highest_threshold_hu =
+        std::max(outcome.highest_threshold_hu, ctx.threshold_hu + step.raise_hu);
     for (; seeds_depth < step.depth; ++seeds_depth)
       erode(seeds, grid, /*cube=*/seeds_depth % 2 == 1, ctx.threads, scratch);
     const std::int64_t seed_voxels = count_set(seeds);
@@ -201,7 +165,7 @@ SplitOutcome split_joined(const Context& ctx, const Grid& grid,
       value[pairs[p].pelvis] = pelvis;
       std::fill(labels.begin(), labels.end(), 0);
       paint_runs(runs, pieces, value, grid, labels, ctx.threads);
-      grow_labels(domain, grid, labels);
+      grow_labels(ctx, grid, domain, labels);
       if (validate(grid, labels)) {
         outcome.accepted = true;
         outcome.labels = std::move(labels);

@@ -47,10 +47,9 @@ VolumeScan scan_volume(const Context& ctx) {
   const Eigen::Vector3d xs = frame.step.row(0).transpose();
   double x_min = frame.origin.x(), x_max = x_min;
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d p =
-        frame.at((c & 1) ? static_cast<double>(dims[0] - 1) : 0.0,
-                 (c & 2) ? static_cast<double>(dims[1] - 1) : 0.0,
-                 (c & 4) ? static_cast<double>(dims[2] - 1) : 0.0);
+    const Eigen::Vector3d p = frame.at((c & 1) ? static_cast<double>(dims[0] - 1) : 0.0,
+                                       (c & 2) ? static_cast<double>(dims[1] - 1) : 0.0,
+                                       (c & 4) ? static_cast<double>(dims[2] - 1) : 0.0);
     x_min = std::min(x_min, p.x());
     x_max = std::max(x_max, p.x());
   }
@@ -78,8 +77,8 @@ VolumeScan scan_volume(const Context& ctx) {
     for (std::int64_t k = k0; k < k1; ++k)
       for (std::int64_t j = 0; j < dims[1]; ++j) {
         const std::int16_t* row = ct.data.data() + whole.index(0, j, k);
-        const double x_row = frame.origin.x() + xs[1] * static_cast<double>(j) +
-                             xs[2] * static_cast<double>(k);
+        const double x_row =
+            frame.origin.x() + xs[1] * static_cast<double>(j) + xs[2] * static_cast<double>(k);
         std::int64_t lo = -1, hi = -1;
         for (std::int64_t i = 0; i < dims[0]; ++i) {
           if (row[i] < thr) continue;
@@ -206,12 +205,13 @@ BoneBox extract_bone_box(const Context& ctx, const VolumeScan& scan,
   // Pass 2: the mask in the bounding box padded by one voxel of background.
   box.grid = whole.sub(first, last, {1, 1, 1});
   const Grid& g = box.grid;
-  box.mask.assign(g.count(), 0);
+  assign_buffer(box.mask, g.count());
   for_chunks(g.n[2], ctx.threads, [&](std::int64_t, std::int64_t a, std::int64_t b) {
     for (std::int64_t k = a; k < b; ++k)
       for (std::int64_t j = 0; j < g.n[1]; ++j) {
         const std::int16_t* row = ct.data.data() + whole.index(g.lo[0], g.lo[1] + j, g.lo[2] + k);
-        const double x_row = x_of_row(g.lo[1] + j, g.lo[2] + k) + xs[0] * static_cast<double>(g.lo[0]);
+        const double x_row =
+            x_of_row(g.lo[1] + j, g.lo[2] + k) + xs[0] * static_cast<double>(g.lo[0]);
         std::uint8_t* out = box.mask.data() + g.index(0, j, k);
         for (std::int64_t i = 0; i < g.n[0]; ++i)
           out[i] = kept(row[i], x_row + xs[0] * static_cast<double>(i)) ? 1 : 0;

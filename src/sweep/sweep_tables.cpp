@@ -97,6 +97,7 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
   t.normal = s.normal;
   t.area_mm2 = s.area_mm2;
   t.moves.assign(n, 1);
+
   for (std::size_t e = 0; e < n; ++e) {
     const auto row = static_cast<Eigen::Index>(e);
     for (int i = 0; i < 21; ++i) t.k_hat(row, i) = et.stiffness[e][static_cast<std::size_t>(i)];
@@ -134,10 +135,12 @@ void solve_poses_batched(const JointModel& model, const SweepTables& t,
       const Eigen::Vector3d c = mv ? Eigen::Vector3d(t.center + r * t.centroid_offset[e] + pose.translation_mm)
                                    : Eigen::Vector3d(t.center + t.centroid_offset[e]);
       const Eigen::Vector3d nn = mv ? Eigen::Vector3d(r * t.normal[e]) : t.normal[e];
-      const auto gap = ray_sphere(c, nn, model.head_center_mm, model.head_radius_mm, -1e9);
-      if (!gap || !(*gap > 0.0) || *gap > config.max_gap_mm) continue;
+      // As posed_model: measured thickness plus the change of the distance from the head.
+      const double measured = moved_thickness(model, e, c, config);
+      if (!(measured > 0.0) || measured > config.max_gap_mm) continue;
+      if (!still_faces_head(model, e, c, nn, config)) continue;
       const double h = p.constant_thickness_mm ? *p.constant_thickness_mm
-                                               : std::max(*gap, p.min_thickness_mm);
+                                               : std::max(measured, p.min_thickness_mm);
       (mv ? w_move : w_fix)(q, static_cast<Eigen::Index>(e)) = 1.0 / h;
     }
   }

@@ -565,7 +565,7 @@ TEST(Config, ToTomlWritesEveryKeySchemaFirst) {
                                                               "max_gap_mm = 6.0",
                                                               "max_normal_angle_deg = 60.0",
                                                               "cut = \"sphere\"",
-                                                              "radius_mm = 20.0",
+                                                              "radius_mm = 40.0",
                                                               "center = \"acetabulum\"",
                                                               "anterior_deg = [-10.0, 40.0, 5.0]",
                                                               "lateral_deg = [-10.0, 40.0, 5.0]",

@@ -19,12 +19,13 @@ namespace {
 enum Truth : std::uint8_t { t_none = 0, t_pelvis = 1, t_femur = 2, t_joined = 3 };
 
 struct HipSpec {
-  double gap_mm = 3.0;     // joint space between head and socket
-  double gap_hu = 60.0;    // its HU inside the socket (above the threshold: fused)
-  bool bridges = false;    // 1-voxel bone bridges across the joint space
-  bool marrow = true;      // 30 HU marrow in the shaft, open at the volume's bottom
-  bool pore = false;       // a closed 30 HU cavity in the head
-  double body_hu = 0.0;    // everything that is not bone or joint space
+  double gap_mm = 3.0;   // joint space between head and socket
+  double gap_hu = 60.0;  // its HU inside the socket (above the threshold: fused)
+  bool bridges = false;  // bone bridges across the joint space (bone-bright, like the cortex)
+  int bridge_width = 1;  // their cross-section, voxels (odd)
+  bool marrow = true;    // 30 HU marrow in the shaft, open at the volume's bottom
+  bool pore = false;     // a closed 30 HU cavity in the head
+  double body_hu = 0.0;  // everything that is not bone or joint space
 };
 
 struct Hip {
@@ -39,7 +40,7 @@ constexpr double head_r = 20.0;
 // `hip` (whose geometry must be set). Voxels outside the hip's reach keep their value.
 void draw_right_hip(Hip& hip, const Eigen::Vector3d& c, const HipSpec& spec) {
   const Eigen::Vector3d n = Eigen::Vector3d(1, 0, 1).normalized();  // medial-superior
-  const Eigen::Vector3d shaft_top = c - 40.0 * n;                     // neck at 135 degrees
+  const Eigen::Vector3d shaft_top = c - 40.0 * n;                   // neck at 135 degrees
   const auto& g = hip.ct.geometry;
   const double socket = head_r + spec.gap_mm;
   for (std::int64_t k = 0; k < g.dims[2]; ++k)
@@ -63,8 +64,8 @@ void draw_right_hip(Hip& hip, const Eigen::Vector3d& c, const HipSpec& spec) {
           continue;
         }
         // Pelvis: a block on the medial-superior side of the opening plane, minus the socket.
-        const bool block = q.x() >= -35 && q.x() <= 40 && std::abs(q.y()) <= 30 && q.z() <= 35 &&
-                           n.dot(q) >= -5.0;
+        const bool block =
+            q.x() >= -35 && q.x() <= 40 && std::abs(q.y()) <= 30 && q.z() <= 35 && n.dot(q) >= -5.0;
         if (block && q.norm() >= socket) {
           hip.truth[v] = t_pelvis;
           hip.ct.data[v] = 1200;
@@ -79,25 +80,30 @@ void draw_right_hip(Hip& hip, const Eigen::Vector3d& c, const HipSpec& spec) {
     int axis;
     double a, b, sign;  // offsets along the other two axes (in order), direction
   };
-  const Bridge bridges[] = {{2, 0, 0, 1},  {2, 8, 0, 1},  {2, -6, 5, 1}, {2, 0, -9, 1},
-                            {0, 0, 0, 1},  {0, 7, 7, 1},  {1, 5, 5, 1},  {1, 5, 5, -1}};
+  const Bridge bridges[] = {{2, 0, 0, 1}, {2, 8, 0, 1}, {2, -6, 5, 1}, {2, 0, -9, 1},
+                            {0, 0, 0, 1}, {0, 7, 7, 1}, {1, 5, 5, 1},  {1, 5, 5, -1}};
   for (const auto& br : bridges) {
     const double off2 = br.a * br.a + br.b * br.b;
-    const double from = std::sqrt(head_r * head_r - off2) - 1, to = std::sqrt(socket * socket - off2) + 1;
+    const double from = std::sqrt(head_r * head_r - off2) - 1,
+                 to = std::sqrt(socket * socket - off2) + 1;
     for (double s = from; s <= to; s += 0.5) {
       Eigen::Vector3d q;
       const int u = br.axis == 0 ? 1 : 0, w = br.axis == 2 ? 1 : 2;
-      q[br.axis] = br.sign * s;
-      q[u] = br.a;
-      q[w] = br.b;
-      const Eigen::Vector3d idx = g.to_index(c + q).array().round();
-      const std::size_t v = static_cast<std::size_t>(g.index(static_cast<std::int64_t>(idx.x()),
-                                                             static_cast<std::int64_t>(idx.y()),
-                                                             static_cast<std::int64_t>(idx.z())));
-      if (hip.truth[v] == t_none || hip.truth[v] == t_joined) {
-        hip.truth[v] = t_joined;
-        hip.ct.data[v] = 1200;
-      }
+      const int half = spec.bridge_width / 2;
+      for (int du = -half; du <= half; ++du)
+        for (int dw = -half; dw <= half; ++dw) {
+          q[br.axis] = br.sign * s;
+          q[u] = br.a + du;
+          q[w] = br.b + dw;
+          const Eigen::Vector3d idx = g.to_index(c + q).array().round();
+          const auto v = static_cast<std::size_t>(g.index(static_cast<std::int64_t>(idx.x()),
+                                                          static_cast<std::int64_t>(idx.y()),
+                                                          static_cast<std::int64_t>(idx.z())));
+          if (hip.truth[v] == t_none || hip.truth[v] == t_joined) {
+            hip.truth[v] = t_joined;
+            hip.ct.data[v] = 1200;
+          }
+        }
     }
   }
 }
@@ -231,6 +237,18 @@ TEST(Segmentation, ThinBridgesAcrossTheJointSpaceAreCut) {
   expect_labels_follow_truth(labels, hip, 2);
 }
 
+TEST(Segmentation, ThickBridgesNeedADeeperErosion) {
+  HipSpec spec;
+  spec.bridges = true;
+  spec.bridge_width = 3;
+  const Hip hip = make_hip(spec);
+  SegmentationReport report;
+  const LabelVolume labels = segment_hip(hip.ct, options(), &report);
+  EXPECT_TRUE(report.separated_by_erosion);
+  EXPECT_GE(report.erosion_steps, 2);
+  expect_labels_follow_truth(labels, hip, 3);
+}
+
 TEST(Segmentation, FusedJointSpaceIsSplitAtItsValley) {
   HipSpec spec;
   spec.gap_mm = 3.0;
@@ -281,14 +299,12 @@ TEST(Segmentation, PermutedIndexAxesGiveTheSameLabels) {
   t.data.resize(hip.ct.data.size());
   for (std::int64_t k = 0; k < g.dims[2]; ++k)
     for (std::int64_t j = 0; j < g.dims[1]; ++j)
-      for (std::int64_t i = 0; i < g.dims[0]; ++i)
-        t.at(j, i, k) = hip.ct.at(i, j, k);
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) t.at(j, i, k) = hip.ct.at(i, j, k);
   const LabelVolume labels = segment_hip(t, options());
   std::int64_t differ = 0;
   for (std::int64_t k = 0; k < g.dims[2]; ++k)
     for (std::int64_t j = 0; j < g.dims[1]; ++j)
-      for (std::int64_t i = 0; i < g.dims[0]; ++i)
-        differ += labels.at(j, i, k) != ref.at(i, j, k);
+      for (std::int64_t i = 0; i < g.dims[0]; ++i) differ += labels.at(j, i, k) != ref.at(i, j, k);
   EXPECT_EQ(differ, 0);
 }
 

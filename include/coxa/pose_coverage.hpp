@@ -1,0 +1,90 @@
+// Femoral head coverage per fragment pose (physics.md sections 6-7), fast enough for sweeps of
+// thousands of poses. Built once from the label volume after cut_fragment: two spherical depth
+// maps around the femoral head centre (hip frame, a (theta, phi) grid of bin_deg; theta from
+// +z, phi from +x toward +y), the distance to the first fixed-pelvis voxel (label 1) and,
+// separately, to the first fragment voxel (label_fragment). A pose only moves the fragment map.
+//
+// The moved fragment along a hip-frame direction d: the fragment moves as p' = o + R (p - o) + t
+// (o the cut centre, R = pose_rotation), so a moved point p maps back to q = R^T (p - o - t) + o.
+// When o + t is at the head centre this is exact: depth(d) = depth_fragment(R^T d). Otherwise
+// the ray through d maps back to a line that misses the head centre; we take p = r0 d on a shell
+// near the acetabular surface (r0: the median fragment depth over the articular range), look up
+// the fragment depth D along q/|q|, and move the radius by what the surface lies beyond q:
+// r = r0 + D - |q| (one more step from r when o - R^T (o + t) exceeds 1 mm). This treats the
+// fragment surface as radial across the small angle the line turns over |r - r0| (about
+// |o - R^T (o + t)| |r - r0| / r0^2 rad: under 0.1 degree for a 3 mm offset and 20 degrees).
+//
+// The pose's depth is min(fixed, moved fragment) (negative where neither is found), measured
+// with the definitions of measure_coverage (coverage.hpp); `label_coverage()` evaluates them with
+// the same directions and order as measure_coverage (so it equals
+// measure_coverage(depth_function(pose), ...)), with the depth lookups inlined instead of through
+// std::function.
+//
+// Rim calibration: a bone label reaches about a voxel past the bone's half-height edge (the
+// segmentation threshold lies below half height, and blur widens the bone), so label rims read
+// about 2 degrees more coverage than the model's sub-voxel pre-operative angles
+// (JointModel::coverage, refined on the CT). The rim that sets each angle moves with the
+// fragment, so its bias does too: `at()` adds the unmoved pose's difference (refined - label) to
+// the LCE, ACE and acetabular index of every pose, so the unmoved pose reports the model's
+// pre-operative angles. Head coverage is not calibrated (it agrees to a fraction of a percent).
+// No offset is applied when the model carries no coverage, nor for an angle whose difference
+// exceeds 5 degrees (the two would then be seeing different rims, not a label bias).
+#pragma once
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "coxa/config.hpp"
+#include "coxa/coverage.hpp"
+#include "coxa/joint_model.hpp"
+#include "coxa/osteotomy.hpp"
+#include "coxa/volume.hpp"
+
+namespace coxa {
+
+class PoseCoverage {
+ public:
+  // `labels_with_fragment`: the label volume after cut_fragment (fragment voxels relabelled
+  // label_fragment). Throws InputError when no fragment voxel faces the femoral head.
+  PoseCoverage(const JointModel& model, const LabelVolume& labels_with_fragment,
+               const Fragment& fragment, const JointSurfaceConfig& config, double bin_deg = 0.5);
+
+  // Coverage with the fragment moved by `pose`, rim-calibrated. Const and free of shared mutable
+  // state: safe to call from many threads at once.
+  Coverage at(const Pose& pose) const;
+  // The same from the label maps alone (no calibration).
+  Coverage label_coverage(const Pose& pose) const;
+  // What `at()` adds to the label angles (head_coverage_pct is 0).
+  const Coverage& calibration() const { return offset_; }
+
+  // The acetabular depth of the posed pelvis along a hip-frame unit direction (negative where no
+  // bone is found), as `at()` uses it; for measure_coverage and for checks.
+  double depth(const Pose& pose, const Eigen::Vector3d& direction_hip) const;
+  AcetabularDepth depth_function(const Pose& pose) const;
+
+  double bin_deg() const { return bin_deg_; }
+  double shell_radius_mm() const { return r_shell_; }
+
+ private:
+  struct Moved;  // a pose's precomputed transform
+  Moved moved(const Pose& pose) const;
+  double depth(const Moved& m, const Eigen::Vector3d& d, double fixed) const;
+  std::int64_t bin_of(double x, double y, double z) const;
+
+  double bin_deg_ = 0.5;
+  double head_radius_ = 0, max_gap_ = 0, r_shell_ = 0;
+  Eigen::Vector3d cut_center_{0, 0, 0};
+  std::int64_t n_theta_ = 0, n_phi_ = 0;
+  double inv_bin_rad_ = 0;
+  std::vector<float> fixed_, fragment_;  // n_theta x n_phi, row theta; -1 where none found
+  // measure_coverage's head-coverage grid: directions (x, y, z interleaved), the fixed depth
+  // along each, the row weights (sin theta) and their total in measure_coverage's order.
+  std::vector<double> grid_dirs_;
+  std::vector<float> grid_fixed_;
+  std::vector<double> row_weight_;
+  int grid_cols_ = 0;
+  double grid_total_ = 0;
+  Coverage offset_{0, 0, 0, 0};
+};
+
+}  // namespace coxa

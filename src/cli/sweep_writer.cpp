@@ -1,0 +1,176 @@
+#include "cli/sweep_writer.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "coxa/error.hpp"
+
+namespace coxa::cli {
+
+namespace {
+
+using h5::hsize;
+
+struct Quantity {
+  const char* name;
+  const char* units;
+};
+// The per-pose float quantities in the order of interface.md.
+constexpr Quantity kFloat[] = {{"peak_pressure_mpa", "MPa"}, {"mean_pressure_mpa", "MPa"},
+                               {"contact_area_mm2", "mm^2"}, {"lce_deg", "deg"},
+                               {"ace_deg", "deg"},           {"head_coverage_pct", "%"}};
+
+double value_of(const PoseOutcome& o, std::size_t q) {
+  switch (q) {
+    case 0:
+      return o.peak_pressure_mpa;
+    case 1:
+      return o.mean_pressure_mpa;
+    case 2:
+      return o.contact_area_mm2;
+    case 3:
+      return o.coverage.lce_deg;
+    case 4:
+      return o.coverage.ace_deg;
+    default:
+      return o.coverage.head_coverage_pct;
+  }
+}
+
+std::string at(const char* name) { return std::string("/sweep/") + name; }
+
+}  // namespace
+
+SweepWriter::SweepWriter(h5::File& file, std::vector<double> anterior_deg,
+                         std::vector<double> lateral_deg, std::size_t triangles, bool fields)
+    : file_(file),
+      anterior_(std::move(anterior_deg)),
+      lateral_(std::move(lateral_deg)),
+      triangles_(triangles),
+      fields_(fields) {
+  const hsize na = anterior_.size(), nl = lateral_.size();
+  file_.write("/sweep/anterior_deg", anterior_, {na}, "deg");
+  file_.write("/sweep/lateral_deg", lateral_, {nl}, "deg");
+  // Why: no HDF5 dimension-scale API in our wrapper; this names the axes for readers.
+  file_.set_attr("/sweep", "dimensions", std::string("anterior_deg, lateral_deg"));
+  // A chunk of whole rows of about 8k values: few chunks, cheap partial writes.
+  const h5::Storage grid{{std::clamp<hsize>(8192 / std::max<hsize>(nl, 1), 1, na), nl}, 4};
+  for (const Quantity& q : kFloat) file_.create_f64(at(q.name), {na, nl}, q.units, grid);
+  file_.create_i32("/sweep/iterations", {na, nl}, "1", grid);
+  file_.create_i32("/sweep/status", {na, nl}, "", grid);
+  file_.set_attr("/sweep/status", "names", solve_status_names());
+  if (fields_) {
+    // A chunk of (1, k, m) under 512 KiB stays inside HDF5's default 1 MiB chunk cache, so a
+    // chunk split between two sweep chunks is not recompressed from disk.
+    const hsize m = std::max<std::size_t>(triangles_, 1);
+    const hsize k = std::clamp<hsize>(131072 / m, 1, nl);
+    file_.create_f32("/sweep/pressure_mpa", {na, nl, triangles_}, "MPa", h5::Storage{{1, k, m}, 4});
+  }
+  const std::size_t n = poses();
+  peak_.assign(n, std::numeric_limits<double>::quiet_NaN());
+  lce_.assign(n, std::numeric_limits<double>::quiet_NaN());
+  status_.assign(n, static_cast<std::int32_t>(SolveStatus::no_springs));
+}
+
+void SweepWriter::write_chunk(const SweepChunk& chunk) {
+  const std::size_t nl = lateral_.size(), count = chunk.outcomes.size();
+  if (chunk.first_pose != written_ || chunk.first_pose + count > poses())
+    throw IoError(fmt::format("sweep writer: chunk at pose {} of {} arrives after pose {}",
+                              chunk.first_pose, count, written_));
+  if (fields_ && chunk.pressure_mpa.size() != count * triangles_)
+    throw IoError("sweep writer: the chunk's pressure fields do not match the model");
+  for (std::size_t i = 0; i < count; ++i) {
+    const PoseOutcome& o = chunk.outcomes[i];
+    const std::size_t flat = chunk.first_pose + i;
+    peak_[flat] = o.peak_pressure_mpa;
+    lce_[flat] = o.coverage.lce_deg;
+    status_[flat] = static_cast<std::int32_t>(o.status);
+    if (o.status != SolveStatus::ok) ++failed_;
+  }
+  // A chunk spans whole or partial rows of the (na, nl) grid: one hyperslab per row piece.
+  std::size_t i = 0;
+  while (i < count) {
+    const std::size_t flat = chunk.first_pose + i;
+    const std::size_t ia = flat / nl, il = flat % nl;
+    const std::size_t len = std::min(nl - il, count - i);
+    const std::vector<hsize> offset{ia, il}, extent{1, len};
+    std::vector<double> values(len);
+    for (std::size_t q = 0; q < std::size(kFloat); ++q) {
+      for (std::size_t j = 0; j < len; ++j) values[j] = value_of(chunk.outcomes[i + j], q);
+      file_.write_slab(at(kFloat[q].name), values, offset, extent);
+    }
+    std::vector<std::int32_t> iterations(len), status(len);
+    for (std::size_t j = 0; j < len; ++j) {
+      iterations[j] = chunk.outcomes[i + j].iterations;
+      status[j] = static_cast<std::int32_t>(chunk.outcomes[i + j].status);
+    }
+    file_.write_slab("/sweep/iterations", iterations, offset, extent);
+    file_.write_slab("/sweep/status", status, offset, extent);
+    if (fields_) {
+      std::vector<float> p(
+          chunk.pressure_mpa.begin() + static_cast<std::ptrdiff_t>(i * triangles_),
+          chunk.pressure_mpa.begin() + static_cast<std::ptrdiff_t>((i + len) * triangles_));
+      // Why: a failed pose has no pressure map; NaN says so instead of a plausible zero.
+      for (std::size_t j = 0; j < len; ++j)
+        if (chunk.outcomes[i + j].status != SolveStatus::ok)
+          std::fill_n(p.begin() + static_cast<std::ptrdiff_t>(j * triangles_), triangles_,
+                      std::numeric_limits<float>::quiet_NaN());
+      file_.write_slab("/sweep/pressure_mpa", p, {ia, il, 0}, {1, len, triangles_});
+    }
+    i += len;
+  }
+  written_ += count;
+}
+
+OptimumSearch SweepWriter::optimum_search(std::optional<double> lce_deg_max) const {
+  OptimumSearch q;
+  q.anterior_deg = &anterior_;
+  q.lateral_deg = &lateral_;
+  q.peak_pressure_mpa = &peak_;
+  q.status = &status_;
+  q.lce_deg = &lce_;
+  q.lce_deg_max = lce_deg_max;
+  return q;
+}
+
+void SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& baseline,
+                               const Coverage& cov, double zone_margin_pct) {
+  if (written_ != poses())
+    throw IoError(fmt::format("sweep writer: {} of {} poses written", written_, poses()));
+  const hsize na = anterior_.size(), nl = lateral_.size();
+  file_.create_group("/sweep/optimum");
+  file_.set_attr("/sweep/optimum", "found", static_cast<std::int64_t>(opt.found ? 1 : 0));
+  file_.set_attr("/sweep/optimum", "candidates", static_cast<std::int64_t>(opt.candidates));
+  file_.set_attr("/sweep/optimum", "excluded_by_constraint",
+                 static_cast<std::int64_t>(opt.excluded));
+  if (opt.found) {
+    file_.set_attr("/sweep/optimum", "anterior_deg", opt.anterior_deg);
+    file_.set_attr("/sweep/optimum", "lateral_deg", opt.lateral_deg);
+    file_.set_attr("/sweep/optimum", "peak_pressure_mpa", opt.peak_pressure_mpa);
+    file_.set_attr("/sweep/optimum", "lce_deg", opt.lce_deg);
+  }
+  const bool ok = baseline.status == SolveStatus::ok;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  file_.create_group("/sweep/baseline");
+  file_.set_attr("/sweep/baseline", "anterior_deg", 0.0);
+  file_.set_attr("/sweep/baseline", "lateral_deg", 0.0);
+  file_.set_attr("/sweep/baseline", "peak_pressure_mpa", ok ? baseline.peak_pressure_mpa : nan);
+  file_.set_attr("/sweep/baseline", "mean_pressure_mpa", ok ? baseline.mean_pressure_mpa : nan);
+  file_.set_attr("/sweep/baseline", "contact_area_mm2", ok ? baseline.contact_area_mm2 : nan);
+  file_.set_attr("/sweep/baseline", "lce_deg", cov.lce_deg);
+  file_.set_attr("/sweep/baseline", "ace_deg", cov.ace_deg);
+  file_.set_attr("/sweep/baseline", "head_coverage_pct", cov.head_coverage_pct);
+  file_.set_attr("/sweep/baseline", "iterations", static_cast<std::int64_t>(baseline.iterations));
+  file_.set_attr("/sweep/baseline", "status", static_cast<std::int64_t>(baseline.status));
+  file_.set_attr("/sweep/baseline", "status_name", to_string(baseline.status));
+  const std::vector<std::uint8_t> zone =
+      opt.found ? low_pressure_zone(peak_, status_, opt.peak_pressure_mpa, zone_margin_pct)
+                : std::vector<std::uint8_t>(poses(), 0);
+  file_.write("/sweep/low_pressure_zone", zone, {na, nl}, "1");
+  file_.set_attr("/sweep/low_pressure_zone", "margin_pct", zone_margin_pct);
+}
+
+}  // namespace coxa::cli
