@@ -174,7 +174,7 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
     out.why = fmt::format("only {} femoral surface voxels face the pelvis", pts.size());
     return out;
   }
-  // A fixed stride keeps the fit cheap and the result independent of the thread count.
+  // A fixed stride over the points (in index order) keeps the fit cheap.
   if (pts.size() > 20000) {
     const std::size_t stride = (pts.size() + 19999) / 20000;
     std::size_t m = 0;

@@ -8,9 +8,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 
 #include "coxa/error.hpp"
 #include "coxa/segmentation.hpp"
@@ -40,7 +40,7 @@ void check_input(const HuVolume& ct, const SegmentationOptions& options) {
     throw InputError(
         fmt::format("the CT volume has {} voxels; at most 2^31 are supported", g.voxel_count()));
   if (!std::isfinite(options.bone_threshold_hu))
-    throw InputError("segmentation.bone_threshold_hu must be a finite number");
+    throw ConfigError("segmentation.bone_threshold_hu must be a finite number");
 }
 
 int craniocaudal_axis(const Eigen::Matrix3d& direction) {

@@ -20,7 +20,7 @@ enum Truth : std::uint8_t { t_none = 0, t_pelvis = 1, t_femur = 2, t_joined = 3 
 
 struct HipSpec {
   double gap_mm = 3.0;   // joint space between head and socket
-  double gap_hu = 60.0;  // its HU inside the socket (above the threshold: fused)
+  double gap_hu = 60.0;  // its HU inside the socket (above the bone threshold: fused)
   bool bridges = false;  // bone bridges across the joint space (bone-bright, like the cortex)
   int bridge_width = 1;  // their cross-section, voxels (odd)
   bool marrow = true;    // 30 HU marrow in the shaft, open at the volume's bottom
@@ -36,8 +36,8 @@ struct Hip {
 
 constexpr double head_r = 20.0;
 
-// A right hip (lateral = -x) in 1 mm voxels around head centre `c` (LPS, mm), written into
-// `hip` (whose geometry must be set). Voxels outside the hip's reach keep their value.
+// A right hip (lateral = -x) around head centre `c` (LPS, mm; sizes in mm, for 1 mm voxels),
+// written into `hip` (whose geometry must be set). Voxels outside the hip keep their value.
 void draw_right_hip(Hip& hip, const Eigen::Vector3d& c, const HipSpec& spec) {
   const Eigen::Vector3d n = Eigen::Vector3d(1, 0, 1).normalized();  // medial-superior
   const Eigen::Vector3d shaft_top = c - 40.0 * n;                   // neck at 135 degrees
