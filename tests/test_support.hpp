@@ -3,6 +3,8 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -41,7 +43,10 @@ inline JointModel cap_model_through_mesh_path(double socket_radius_mm, double he
   MeshPrepareInput in;
   in.acetabulum = make_spherical_cap(Eigen::Vector3d::Zero(), socket_radius_mm,
                                      Eigen::Vector3d::UnitZ(), half_angle_deg, rings);
-  const auto stl = scratch_dir("cap-" + name) / "cap.stl";
+  // Unique per process and call: ctest runs tests in parallel processes.
+  static int calls = 0;
+  const auto stl = scratch_dir("cap-" + name + "-" + std::to_string(static_cast<long>(::getpid())) +
+                               "-" + std::to_string(++calls)) / "cap.stl";
   write_stl(in.acetabulum, stl);
   in.acetabulum = read_mesh(stl);
   in.head_sphere = HeadSphere{Eigen::Vector3d::Zero(), head_radius_mm};

@@ -2,6 +2,7 @@
 // the dysplastic phantom's trend, determinism, a 10,000-pose grid in bounded memory, failed
 // poses, the `coxa sweep` command and its HDF5 layout, and the optimum / zone rules.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -97,7 +98,10 @@ const PhantomCase& dysplastic_phantom() {
 
 fs::path cap_model_file() {
   static const fs::path path = [] {
-    const fs::path p = test::scratch_dir("sweep-cap") / "model.h5";
+    // One folder per process: ctest runs tests in parallel processes, and scratch_dir empties
+    // the folder it returns.
+    const fs::path p =
+        test::scratch_dir("sweep-cap-" + std::to_string(static_cast<long>(::getpid()))) / "model.h5";
     h5::File f = h5::File::create(p);
     write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
     write_model(f, cap_model());
