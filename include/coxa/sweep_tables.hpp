@@ -22,6 +22,8 @@ struct SweepTables {
   Rows6 b_normal;  // [n, (c - o) x n] per triangle: delta_n = b . V
   std::vector<Eigen::Vector3d> centroid_offset, normal, check_offset;  // about o, unmoved
   std::vector<double> area_mm2;
+  // What moved_thickness and still_faces_head need of the unmoved triangle, precomputed.
+  std::vector<double> thickness_mm, radial0_mm, facing0;
   std::vector<std::uint8_t> moves;
   double kn_h = 0, ks_h = 0;  // stiffness per area times thickness, MPa
   Eigen::Vector3d center{0, 0, 0};  // o

@@ -16,6 +16,7 @@
 #include "coxa/detail/packed_sym6.hpp"
 #include "coxa/detail/spring_constants.hpp"
 #include "coxa/geometry.hpp"
+#include "coxa/units.hpp"
 #include "mechanics/element_table.hpp"
 #include "mechanics/stiffness_check.hpp"
 
@@ -97,6 +98,14 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
   t.normal = s.normal;
   t.area_mm2 = s.area_mm2;
   t.moves.assign(n, 1);
+  t.thickness_mm = s.thickness_mm;
+  t.radial0_mm.resize(n);
+  t.facing0.resize(n);
+  for (std::size_t e = 0; e < n; ++e) {
+    const Eigen::Vector3d c = s.centroid(e);
+    t.radial0_mm[e] = (c - model.head_center_mm).norm();
+    t.facing0[e] = s.normal[e].dot((model.head_center_mm - c).normalized());
+  }
 
   for (std::size_t e = 0; e < n; ++e) {
     const auto row = static_cast<Eigen::Index>(e);
@@ -126,6 +135,7 @@ void solve_poses_batched(const JointModel& model, const SweepTables& t,
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w_fix;
   if (any_fixed) w_fix = Eigen::MatrixXd::Zero(np, static_cast<Eigen::Index>(n));
   std::vector<Eigen::Matrix3d> rot(poses.size());
+  const double cos_max = std::cos(deg_to_rad(config.max_normal_angle_deg));
   for (Eigen::Index q = 0; q < np; ++q) {
     const Pose& pose = poses[static_cast<std::size_t>(q)];
     rot[static_cast<std::size_t>(q)] = pose_rotation(pose);
@@ -135,10 +145,13 @@ void solve_poses_batched(const JointModel& model, const SweepTables& t,
       const Eigen::Vector3d c = mv ? Eigen::Vector3d(t.center + r * t.centroid_offset[e] + pose.translation_mm)
                                    : Eigen::Vector3d(t.center + t.centroid_offset[e]);
       const Eigen::Vector3d nn = mv ? Eigen::Vector3d(r * t.normal[e]) : t.normal[e];
-      // As posed_model: measured thickness plus the change of the distance from the head.
-      const double measured = moved_thickness(model, e, c, config);
+      // As posed_model (moved_thickness, still_faces_head), with the unmoved terms precomputed.
+      const Eigen::Vector3d to_head = model.head_center_mm - c;
+      const double radial = to_head.norm();
+      const double measured = t.thickness_mm.empty() ? radial - model.head_radius_mm
+                                                     : t.thickness_mm[e] + (radial - t.radial0_mm[e]);
       if (!(measured > 0.0) || measured > config.max_gap_mm) continue;
-      if (!still_faces_head(model, e, c, nn, config)) continue;
+      if (nn.dot(to_head.normalized()) < std::min(cos_max, t.facing0[e] - 1e-12)) continue;
       const double h = p.constant_thickness_mm ? *p.constant_thickness_mm
                                                : std::max(measured, p.min_thickness_mm);
       (mv ? w_move : w_fix)(q, static_cast<Eigen::Index>(e)) = 1.0 / h;
