@@ -27,7 +27,14 @@ double stiffness_ratio(const JointModel& model, const ElementTable& table,
   if (!(area > 0.0)) return 0.0;
   double full[36];
   detail::unpack_sym(packed, 6, full);
-  const Eigen::Matrix<double, 6, 6> k = Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
+  return stiffness_ratio_from(full, area, first_moment, second_moment, dofs);
+}
+
+double stiffness_ratio_from(const double* k_full, double area, const Eigen::Vector3d& first,
+                            double second, PelvisDofs dofs) {
+  if (!(area > 0.0)) return 0.0;
+  const Eigen::Matrix<double, 6, 6> k =
+      Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(k_full);
   const Eigen::Matrix3d ktt = k.topLeftCorner<3, 3>();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> tt(ktt);
   const double tmax = tt.eigenvalues().maxCoeff();
@@ -37,12 +44,11 @@ double stiffness_ratio(const JointModel& model, const ElementTable& table,
   const Eigen::Matrix3d ktr = k.topRightCorner<3, 3>();
   const Eigen::Matrix3d krr = k.bottomRightCorner<3, 3>();
   const Eigen::Matrix3d schur = krr - ktr.transpose() * ktt.ldlt().solve(ktr);
-  const Eigen::Vector3d mean = first_moment / area;
-  const double l2 = second_moment / area - mean.squaredNorm();
+  const Eigen::Vector3d mean = first / area;
+  const double l2 = second / area - mean.squaredNorm();
   if (!(l2 > 0.0)) return 0.0;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> rr(schur);
-  const double rotation_ratio = rr.eigenvalues().minCoeff() / (tmax * l2);
-  return std::min(translation_ratio, rotation_ratio);
+  return std::min(translation_ratio, rr.eigenvalues().minCoeff() / (tmax * l2));
 }
 
 }  // namespace coxa::mechanics

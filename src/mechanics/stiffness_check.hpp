@@ -13,6 +13,7 @@
 //                distance of the active triangles from their centroid.
 // Both are independent of the reference point G.
 #pragma once
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
@@ -25,5 +26,11 @@ namespace coxa::mechanics {
 // dofs == translation). Returns 0 when no spring is active.
 double stiffness_ratio(const JointModel& model, const ElementTable& table,
                        const std::vector<std::uint8_t>& active, PelvisDofs dofs);
+
+// The same ratio from an assembled check matrix (6x6, row-major) and the active springs' area
+// moments: total area, first moment sum(A r) and second moment sum(A |r|^2). Shared by the
+// direct solve and the batched sweep.
+double stiffness_ratio_from(const double* k_full, double area, const Eigen::Vector3d& first,
+                            double second, PelvisDofs dofs);
 
 }  // namespace coxa::mechanics

@@ -46,25 +46,6 @@ Mat6 rotate(const Mat6& k, const Eigen::Matrix3d& r) {
   return t * k * t.transpose();
 }
 
-// The zero-stiffness ratio of stiffness_check.cpp from an assembled check matrix and the
-// area moments of the active springs (all rotation and translation invariant).
-double ratio_from(const Mat6& k, double area, const Eigen::Vector3d& first, double second,
-                  PelvisDofs dofs) {
-  if (!(area > 0.0)) return 0.0;
-  const Eigen::Matrix3d ktt = k.topLeftCorner<3, 3>();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> tt(ktt);
-  const double tmax = tt.eigenvalues().maxCoeff();
-  if (!(tmax > 0.0)) return 0.0;
-  const double translation_ratio = tt.eigenvalues().minCoeff() / tmax;
-  if (dofs == PelvisDofs::translation || translation_ratio <= 0.0) return translation_ratio;
-  const Eigen::Matrix3d ktr = k.topRightCorner<3, 3>();
-  const Eigen::Matrix3d schur = k.bottomRightCorner<3, 3>() - ktr.transpose() * ktt.ldlt().solve(ktr);
-  const double l2 = second / area - (first / area).squaredNorm();
-  if (!(l2 > 0.0)) return 0.0;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> rr(schur);
-  return std::min(translation_ratio, rr.eigenvalues().minCoeff() / (tmax * l2));
-}
-
 struct SetHash {
   std::size_t operator()(const std::vector<std::uint8_t>& v) const {
     return std::hash<std::string_view>()(
@@ -216,7 +197,10 @@ void solve_poses_batched(const JointModel& model, const SweepTables& t,
     for (it = 1; it <= p.max_iterations; ++it) {
       seen.insert(active);
       const Mat6 kc = rotate(unpack(cm.data()), r) + unpack(cf.data());
-      if (ratio_from(kc, area, first, second, p.dofs) < p.zero_mode_ratio) {
+      double kc_full[36];
+      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> kc_map(kc_full);
+      kc_map = kc;
+      if (mechanics::stiffness_ratio_from(kc_full, area, first, second, p.dofs) < p.zero_mode_ratio) {
         status = SolveStatus::zero_stiffness_mode;
         break;
       }
