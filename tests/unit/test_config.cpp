@@ -607,7 +607,7 @@ TEST(Config, ToTomlEscapesStrings) {
 TEST(Config, ExampleFileHoldsTheDefaults) {
   const fs::path example =
       fs::path(__FILE__).parent_path().parent_path().parent_path() / "data" / "example-config.toml";
-  if (!fs::exists(example)) GTEST_SKIP() << "no " << example;
+  ASSERT_TRUE(fs::exists(example)) << "the example config ships with the repository: " << example;
   expect_same(coxa::load_config(example, {}), Config{});
 }
 

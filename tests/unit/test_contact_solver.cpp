@@ -21,6 +21,23 @@ JointModel demo_model(int rings = 24) {
   return prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
 }
 
+// The demo socket stretched 15 % laterally: its normals no longer meet in one point.
+JointModel ellipsoidal_socket(int rings) {
+  JointModel model = demo_model(rings);
+  for (auto& v : model.surface.vertices_mm) v.x() *= 1.15;
+  for (std::size_t e = 0; e < model.surface.size(); ++e) {
+    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
+                          c = model.surface.vertex(e, 2);
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    model.surface.area_mm2[e] = 0.5 * n.norm();
+    n.normalize();
+    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
+    model.surface.normal[e] = n;
+  }
+  model.validate();
+  return model;
+}
+
 MechanicsParams seed_params(const JointModel& model, SpringModel springs = SpringModel::kawai,
                             PelvisDofs dofs = PelvisDofs::all) {
   Config config;
@@ -234,18 +251,7 @@ TEST(ContactSolver, NormalSpringsOnSphereWithRotationsFreeReportZeroStiffnessMod
 
 TEST(ContactSolver, AsphericalSocketWithNormalSpringsIsSolvable) {
   // An ellipsoidal socket: normals no longer meet in one point, so rotations are resisted.
-  JointModel model = demo_model(16);
-  for (auto& v : model.surface.vertices_mm) v.x() *= 1.15;
-  for (std::size_t e = 0; e < model.surface.size(); ++e) {
-    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
-                          c = model.surface.vertex(e, 2);
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    model.surface.area_mm2[e] = 0.5 * n.norm();
-    n.normalize();
-    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
-    model.surface.normal[e] = n;
-  }
-  model.validate();
+  const JointModel model = ellipsoidal_socket(16);
   const ContactResult r = solve_contact(model, seed_params(model, SpringModel::normal));
   EXPECT_EQ(r.status, SolveStatus::ok) << r.message;
   EXPECT_GT(r.stiffness_ratio, 1e-6);
@@ -297,19 +303,7 @@ namespace {
 // An ellipsoidal socket with normal springs: loads that re-activate springs the first pass
 // released, so the add-back path of the active set (and of the "subtract" update) is used.
 TEST(ContactSolverReactivation, ReactivatedSpringsAgreeBetweenUpdateRules) {
-  AnalyticHip hip;
-  hip.rings = 16;
-  JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
-  for (auto& v : model.surface.vertices_mm) v.x() *= 1.15;
-  for (std::size_t e = 0; e < model.surface.size(); ++e) {
-    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
-                          c = model.surface.vertex(e, 2);
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    model.surface.area_mm2[e] = 0.5 * n.norm();
-    n.normalize();
-    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
-    model.surface.normal[e] = n;
-  }
+  const JointModel model = ellipsoidal_socket(16);
   std::mt19937 rng(7);
   std::normal_distribution<double> g(0.0, 1.0);
   int reactivating = 0;
