@@ -1,6 +1,8 @@
 // Coverage angles from the acetabular depth around the head (definitions in coverage.hpp).
 #include "coxa/coverage.hpp"
 
+#include "geometry/centre_edge_angle.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -9,27 +11,8 @@
 namespace coxa {
 
 namespace {
-constexpr double kStepDeg = 0.25;
-
-// In the plane spanned by superior (z) and `toward`, the last angle from vertical toward
-// `toward` up to which the head stays covered; negative when the edge lies on the other side.
-double centre_edge_angle(const AcetabularDepth& covered, const Eigen::Vector3d& toward) {
-  auto dir = [&](double deg) {
-    const double a = deg_to_rad(deg);
-    return Eigen::Vector3d(std::sin(a) * toward + std::cos(a) * Eigen::Vector3d::UnitZ());
-  };
-  if (covered(dir(0.0)) >= 0) {
-    double last = 0.0;
-    for (double a = kStepDeg; a <= 120.0; a += kStepDeg) {
-      if (covered(dir(a)) < 0) break;
-      last = a;
-    }
-    return last;
-  }
-  for (double a = -kStepDeg; a >= -90.0; a -= kStepDeg)
-    if (covered(dir(a)) >= 0) return a;
-  return -90.0;
-}
+constexpr double kStepDeg = detail::centre_edge_step_deg;
+using detail::centre_edge_angle;
 }  // namespace
 
 Coverage measure_coverage(const AcetabularDepth& depth, double head_radius_mm,

@@ -1,6 +1,8 @@
 // Coverage per fragment pose from two precomputed spherical depth maps (pose_coverage.hpp).
 #include "coxa/pose_coverage.hpp"
 
+#include "geometry/centre_edge_angle.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -15,7 +17,7 @@ namespace coxa {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kStepDeg = 0.25;  // measure_coverage's centre-edge scan step
+constexpr double kStepDeg = detail::centre_edge_step_deg;  // measure_coverage's step
 constexpr double kMaxCalibrationDeg = 5.0;
 
 // atan2 to about 1e-5 rad (a minimax polynomial on [0, 1]): the map lookups need only the
@@ -38,26 +40,7 @@ inline double nearer(double fixed, double fragment) {
   return best;
 }
 
-// measure_coverage's centre-edge angle (coverage.cpp), with the covered test as a template so
-// the calls inline.
-template <typename Covered>
-double centre_edge_angle(const Covered& covered, const Eigen::Vector3d& toward) {
-  auto dir = [&](double deg) {
-    const double a = deg_to_rad(deg);
-    return Eigen::Vector3d(std::sin(a) * toward + std::cos(a) * Eigen::Vector3d::UnitZ());
-  };
-  if (covered(dir(0.0)) >= 0) {
-    double last = 0.0;
-    for (double a = kStepDeg; a <= 120.0; a += kStepDeg) {
-      if (covered(dir(a)) < 0) break;
-      last = a;
-    }
-    return last;
-  }
-  for (double a = -kStepDeg; a >= -90.0; a -= kStepDeg)
-    if (covered(dir(a)) >= 0) return a;
-  return -90.0;
-}
+using detail::centre_edge_angle;  // the same scan as measure_coverage
 
 }  // namespace
 
