@@ -4,6 +4,8 @@
 // and the object. HDF5's own error printing is switched off.
 #pragma once
 #include <cstdint>
+
+#include "coxa/atomic_path.hpp"
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -109,23 +111,7 @@ class File {
   std::filesystem::path path_;
 };
 
-// Writes an output through a temporary name beside the final one and renames it into place
-// on commit(), so a reader never sees a half-written file. If commit() is never called (an
-// exception, a kill), the destructor removes the temporary: the output is complete or absent.
-class AtomicPath {
- public:
-  explicit AtomicPath(std::filesystem::path final_path);
-  ~AtomicPath();
-  AtomicPath(const AtomicPath&) = delete;
-  AtomicPath& operator=(const AtomicPath&) = delete;
-  const std::filesystem::path& temp() const { return temp_; }
-  const std::filesystem::path& final_path() const { return final_; }
-  void commit();  // rename temp -> final (IoError on failure)
-
- private:
-  std::filesystem::path final_;
-  std::filesystem::path temp_;
-  bool committed_ = false;
-};
+// Kept in this namespace for the writers that name it h5::AtomicPath.
+using AtomicPath = coxa::AtomicPath;
 
 }  // namespace coxa::h5

@@ -209,12 +209,13 @@ void write_dicom_series(const HuVolume& volume, const std::filesystem::path& fol
   const gdcm::DataSet common =
       imaging::common_elements(volume, options, study_uid, series_uid, frame_uid);
 
-  const fs::path temp = imaging::temp_sibling(folder);
+  imaging::ensure_parent(folder);
+  AtomicPath target(folder);  // removes the half-written folder on any failure
+  const fs::path temp = target.temp();
   std::error_code ec;
-  fs::remove_all(temp, ec);
   fs::create_directories(temp, ec);
   if (ec) imaging::fail_write(folder, "cannot create the temp folder: " + ec.message());
-  try {
+  {
     const auto& g = volume.geometry;
     std::vector<std::uint16_t> pixels(static_cast<std::size_t>(g.dims[0] * g.dims[1]));
     const int digits = std::max<int>(4, static_cast<int>(std::to_string(g.dims[2]).size()));
@@ -224,12 +225,9 @@ void write_dicom_series(const HuVolume& volume, const std::filesystem::path& fol
       imaging::write_slice(temp / ("IM" + number + ".dcm"), folder, common, volume, k, options,
                            pixels);
     }
-  } catch (...) {
-    fs::remove_all(temp, ec);
-    throw;
   }
   // rename(2) replaces an empty folder, which check_target allowed.
-  imaging::rename_into_place(temp, folder);
+  target.commit();
 }
 
 }  // namespace coxa

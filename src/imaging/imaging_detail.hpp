@@ -17,6 +17,7 @@
 #include <system_error>
 #include <type_traits>
 
+#include "coxa/atomic_path.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
 
@@ -185,32 +186,12 @@ inline void check_volume_for_writing(const HuVolume& volume, const std::filesyst
   }
 }
 
-// A sibling of `target` to write into before renaming into place, so that readers never see a
-// half-written output (".name.tmp-PID"). Creates the parent folder when it is missing.
-inline std::filesystem::path temp_sibling(const std::filesystem::path& target) {
-  if (!target.parent_path().empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(target.parent_path(), ec);
-    if (ec) fail_write(target, "cannot create the parent folder: " + ec.message());
-  }
-  // Built by appending: GCC 12 warns falsely (-Wrestrict) on "." + std::string.
-  std::string name(".");
-  name += target.filename().string();
-  name += ".tmp-";
-  name += std::to_string(::getpid());
-  return target.parent_path() / name;
-}
-
-// Renames `temp` onto `target`; removes `temp` and throws IoError on failure.
-inline void rename_into_place(const std::filesystem::path& temp,
-                              const std::filesystem::path& target) {
+// Creates the parent folder of an output when it is missing (IoError naming the output).
+inline void ensure_parent(const std::filesystem::path& target) {
+  if (target.parent_path().empty()) return;
   std::error_code ec;
-  std::filesystem::rename(temp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove_all(temp, ignored);
-    fail_write(target, "cannot rename the finished temp file into place: " + ec.message());
-  }
+  std::filesystem::create_directories(target.parent_path(), ec);
+  if (ec) fail_write(target, "cannot create the parent folder: " + ec.message());
 }
 
 }  // namespace coxa::imaging

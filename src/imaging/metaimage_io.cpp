@@ -381,8 +381,6 @@ void write_file(const fs::path& temp, const fs::path& target, const std::string&
   }
   out.close();
   if (!out) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
     fail_write(target, "the write failed (disk full or unwritable folder?)");
   }
 }
@@ -411,16 +409,18 @@ void write_metaimage(const HuVolume& volume, const std::filesystem::path& path) 
 
   if (detached) {
     // The raw file first, so a finished header never points at a missing or partial file.
-    const auto raw_temp = imaging::temp_sibling(raw_path);
-    imaging::write_file(raw_temp, raw_path, "", &volume);
-    imaging::rename_into_place(raw_temp, raw_path);
-    const auto temp = imaging::temp_sibling(path);
-    imaging::write_file(temp, path, header.str(), nullptr);
-    imaging::rename_into_place(temp, path);
+    imaging::ensure_parent(path);
+    AtomicPath raw(raw_path);
+    imaging::write_file(raw.temp(), raw_path, "", &volume);
+    raw.commit();
+    AtomicPath target(path);
+    imaging::write_file(target.temp(), path, header.str(), nullptr);
+    target.commit();
   } else {
-    const auto temp = imaging::temp_sibling(path);
-    imaging::write_file(temp, path, header.str(), &volume);
-    imaging::rename_into_place(temp, path);
+    imaging::ensure_parent(path);
+    AtomicPath target(path);
+    imaging::write_file(target.temp(), path, header.str(), &volume);
+    target.commit();
   }
 }
 

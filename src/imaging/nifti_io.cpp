@@ -394,8 +394,6 @@ void write_gz(const fs::path& temp, const fs::path& target,
     left -= chunk;
   }
   if (gzclose(file) != Z_OK || !ok) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
     fail_write(target, "the compressed write failed (disk full or unwritable folder?)");
   }
 }
@@ -410,8 +408,6 @@ void write_plain(const fs::path& temp, const fs::path& target,
             static_cast<std::streamsize>(volume.data.size() * sizeof(std::int16_t)));
   out.close();
   if (!out) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
     fail_write(target, "the write failed (disk full or unwritable folder?)");
   }
 }
@@ -428,7 +424,9 @@ void write_nifti(const HuVolume& volume, const std::filesystem::path& path) {
     }
   }
   const auto header = imaging::make_header(volume.geometry);
-  const auto temp = imaging::temp_sibling(path);
+  imaging::ensure_parent(path);
+  AtomicPath target(path);  // removes the temporary on any failure
+  const auto& temp = target.temp();
   std::string name = path.filename().string();
   for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (name.size() >= 3 && name.compare(name.size() - 3, 3, ".gz") == 0) {
@@ -436,7 +434,7 @@ void write_nifti(const HuVolume& volume, const std::filesystem::path& path) {
   } else {
     imaging::write_plain(temp, path, header, volume);
   }
-  imaging::rename_into_place(temp, path);
+  target.commit();
 }
 
 }  // namespace coxa
