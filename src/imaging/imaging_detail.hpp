@@ -1,7 +1,6 @@
 // Internal to the CT readers and writers: one entry point per format plus the few helpers they
 // share, so that every reader words its errors the same way ("CT 'x.nii.gz': ...").
 #pragma once
-#include <unistd.h>
 
 #include <Eigen/Core>
 #include <Eigen/SVD>

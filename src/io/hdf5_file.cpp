@@ -4,10 +4,8 @@
 #include "coxa/hdf5_file.hpp"
 
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cstring>
 #include <limits>
 #include <system_error>
