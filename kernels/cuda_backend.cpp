@@ -19,6 +19,9 @@ class CudaBackend final : public Backend {
                                          const std::vector<MechanicsParams>&) override {
     throw BackendUnavailable("the CUDA pose engine is not in this version yet; use --backend cpu");
   }
+  void sweep(const SweepRequest&, const ChunkConsumer&, const ProgressCallback&) override {
+    throw BackendUnavailable("the CUDA sweep engine is not in this version yet; use --backend cpu");
+  }
 
  private:
   std::string device_;

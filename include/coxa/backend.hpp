@@ -8,6 +8,7 @@
 
 #include "coxa/contact_solver.hpp"
 #include "coxa/joint_model.hpp"
+#include "coxa/sweep.hpp"
 
 namespace coxa {
 
@@ -19,6 +20,11 @@ class Backend {
   // Solves independent load cases of one model; result i belongs to params[i].
   virtual std::vector<ContactResult> solve_batch(const JointModel& model,
                                                  const std::vector<MechanicsParams>& params) = 0;
+  // Every pose of request's grid, in chunks of request.chunk_poses; `consume` gets the chunks
+  // in pose order on the calling thread, `progress` (if set) after each. One failed pose is
+  // recorded in its outcome, never thrown. Every backend gives the same answers (tests).
+  virtual void sweep(const SweepRequest& request, const ChunkConsumer& consume,
+                     const ProgressCallback& progress) = 0;
 };
 
 // True when this build has the CUDA backend and at least one CUDA device is visible.

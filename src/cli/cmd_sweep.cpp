@@ -5,29 +5,20 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <optional>
 
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
-#include "cli/sweep_writer.hpp"
-#include "coxa/backend.hpp"
+#include "cli/sweep_case.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
 #include "coxa/optimum.hpp"
-#include "coxa/pose_coverage.hpp"
 #include "coxa/sweep.hpp"
 
 namespace coxa::cli {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 struct SweepOptions {
   std::string model, out, anterior, lateral, backend = "auto";
@@ -44,49 +35,6 @@ GridRange parse_grid(const std::string& text, const char* option) {
   return GridRange{a, b, s};
 }
 
-// Per-chunk progress: a redrawn bar on a terminal, else a log line about every 10 %.
-class Progress {
- public:
-  explicit Progress(bool bar) : bar_(bar), start_(Clock::now()) {}
-  void operator()(std::size_t done, std::size_t total) {
-    const double s = std::chrono::duration<double>(Clock::now() - start_).count();
-    const double rate = s > 0 ? static_cast<double>(done) / s : 0.0;
-    const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
-    const double pct = total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100;
-    if (bar_) {
-      const int width = 30, filled = static_cast<int>(pct / 100.0 * width);
-      std::fprintf(stderr, "\r[%s%s] %5.1f%%  %zu/%zu poses  %.0f poses/s  ETA %.0f s ",
-                   std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                   std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), pct, done,
-                   total, rate, eta);
-      if (done == total) std::fprintf(stderr, "\n");
-      std::fflush(stderr);
-      return;
-    }
-    if (pct + 1e-9 >= next_pct_ || done == total) {
-      spdlog::info("sweep {:.0f}%: {}/{} poses, {:.0f} poses/s, ETA {:.0f} s", pct, done, total,
-                   rate, eta);
-      while (next_pct_ <= pct + 1e-9) next_pct_ += 10.0;
-    }
-  }
-
- private:
-  bool bar_;
-  Clock::time_point start_;
-  double next_pct_ = 10.0;
-};
-
-void check_backend(const std::string& name) {
-  if (name == "cuda") {
-    make_backend("cuda");  // throws BackendUnavailable with the reason when CUDA is absent
-    throw BackendUnavailable(
-        "--backend cuda: the CUDA sweep engine is not in this version of "
-        "coxa (the CUDA backend solves batches only); use --backend cpu");
-  }
-  if (name == "auto")
-    spdlog::info("backend auto: using the CPU (no GPU sweep engine in this version)");
-}
-
 JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
   JsonObject j;
   j.num("peak_pressure_mpa", peak).num("mean_pressure_mpa", mean).num("contact_area_mm2", area);
@@ -97,89 +45,31 @@ JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
 }
 
 int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
-  Config config = resolve_config(g);
-  if (!o.anterior.empty()) config.sweep.anterior_deg = parse_grid(o.anterior, "--anterior");
-  if (!o.lateral.empty()) config.sweep.lateral_deg = parse_grid(o.lateral, "--lateral");
-  const std::vector<double> anterior = grid_values(config.sweep.anterior_deg);
-  const std::vector<double> lateral = grid_values(config.sweep.lateral_deg);
-  if (o.chunk == 0) throw ConfigError("--chunk must be at least 1 pose");
-  check_backend(o.backend);
-
-  const auto t0 = Clock::now();
-  JointModel model;
-  std::optional<LabelVolume> labels;
-  {
-    const h5::File in = h5::File::open_read(o.model);
-    model = read_model(in);
-    if (in.exists("/model/labels")) labels = read_labels(in);
-  }
-  const Cut cut = cut_from_config(config.osteotomy, model);
-  const Fragment fragment = cut_fragment(model, labels ? &*labels : nullptr, cut);
-  // Coverage per pose needs the bones: the label volume of a CT model. A model from meshes has
-  // none, and its sweep records NaN coverage (the lce_deg_max constraint is then not applied).
-  std::optional<PoseCoverage> pose_coverage;
-  if (labels) {
-    try {
-      pose_coverage.emplace(model, *labels, fragment, config.joint_surface);
-    } catch (const InputError& e) {
-      spdlog::warn("no coverage per pose: {}", e.what());
-    }
-  } else {
-    spdlog::info("the model has no label volume: coverage per pose is not measured");
-  }
-  labels.reset();  // Why: the label volume is the largest thing in memory and is done with.
-  spdlog::info("fragment: {} of {} joint-surface triangles move{}",
-               std::count(fragment.triangle_moves.begin(), fragment.triangle_moves.end(), 1),
-               model.surface.size(),
-               fragment.voxels ? fmt::format(", {} bone voxels", fragment.voxels) : std::string());
-
-  SweepRequest req;
-  req.model = &model;
-  req.fragment = fragment;
-  req.params = mechanics_params(config, model);
-  req.joint_surface = config.joint_surface;
-  req.anterior_deg = anterior;
-  req.lateral_deg = lateral;
-  req.fields = o.fields;
-  req.chunk_poses = o.chunk;
-  req.threads = g.threads;
-  if (pose_coverage)
-    req.coverage = [&pose_coverage](const Pose& pose) { return pose_coverage->at(pose); };
-  spdlog::info("sweep: {} x {} = {} poses (anterior {}..{} deg, lateral {}..{} deg), chunks of {}",
-               anterior.size(), lateral.size(), anterior.size() * lateral.size(), anterior.front(),
-               anterior.back(), lateral.front(), lateral.back(), o.chunk);
-
-  const ContactResult baseline =
-      solve_pose_direct(model, fragment, req.params, config.joint_surface, Pose{});
+  SweepCaseRequest rq;
+  rq.config = resolve_config(g);
+  if (!o.anterior.empty()) rq.config.sweep.anterior_deg = parse_grid(o.anterior, "--anterior");
+  if (!o.lateral.empty()) rq.config.sweep.lateral_deg = parse_grid(o.lateral, "--lateral");
+  if (o.chunk == 0) throw ConfigError("--chunk 0: expected at least 1 pose per chunk");
+  rq.model_path = o.model;
+  rq.out_path = o.out;
+  rq.backend = o.backend;
+  rq.fields = o.fields;
+  rq.chunk_poses = o.chunk;
+  rq.threads = g.threads;
+  rq.progress = g.quiet || g.json ? ProgressStyle::none
+                : isatty(2)       ? ProgressStyle::bar
+                                  : ProgressStyle::log_lines;
+  const SweepCaseResult res = run_sweep_case(rq);
+  const Config& config = rq.config;
+  const ContactResult& baseline = res.baseline;
+  const Coverage& baseline_cov = res.baseline_coverage;
+  const SweepOptimum& opt = res.optimum;
+  const std::size_t failed = res.failed_poses, poses = res.poses;
+  const double seconds = res.seconds;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  // The baseline's coverage comes from the sweep's own measure, so it matches pose (0, 0).
-  const Coverage baseline_cov = req.coverage ? req.coverage(Pose{}) : Coverage{nan, nan, nan, nan};
-
-  h5::AtomicPath target(o.out);
-  SweepOptimum opt;
-  std::size_t failed = 0, poses = 0;
-  {
-    h5::File file = h5::File::create(target.temp());
-    SweepWriter writer(file, anterior, lateral, model.surface.size(), o.fields);
-    Progress progress(isatty(2) && !g.quiet && !g.json);
-    const std::string device = run_sweep_cpu(
-        req, [&](const SweepChunk& c) { writer.write_chunk(c); },
-        [&](std::size_t done, std::size_t total) { progress(done, total); });
-    opt = find_optimum(writer.optimum_search(config.sweep.lce_deg_max));
-    writer.write_result(opt, baseline, baseline_cov, config.sweep.zone_margin_pct);
-    write_provenance(file, FileProvenance{to_toml(config), "cpu", device, "sweep"});
-    write_model(file, model);
-    failed = writer.failed_poses();
-    poses = writer.poses();
-    file.close();
-  }
-  target.commit();
-  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-
   const bool base_ok = baseline.status == SolveStatus::ok;
   const double base_peak = base_ok ? baseline.peak_pressure_mpa : nan;
-  const double reduction =
-      opt.found && base_ok ? 100.0 * (base_peak - opt.peak_pressure_mpa) / base_peak : nan;
+  const double reduction = res.reduction_pct;
   JsonObject optimum;
   if (opt.found)
     optimum.num("anterior_deg", opt.anterior_deg)
@@ -202,7 +92,8 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
       .integer("poses", static_cast<long long>(poses))
       .integer("failed_poses", static_cast<long long>(failed))
       .num("seconds", seconds)
-      .str("backend", "cpu")
+      .str("backend", res.backend)
+      .str("device", res.device)
       .num("reduction_pct", reduction)
       .num("zone_margin_pct", config.sweep.zone_margin_pct)
       .str("out", o.out);

@@ -19,6 +19,12 @@ class CpuBackend final : public Backend {
                         [&](std::size_t i) { out[i] = solve_contact(model, params[i]); });
     return out;
   }
+  void sweep(const SweepRequest& request, const ChunkConsumer& consume,
+             const ProgressCallback& progress) override {
+    SweepRequest r = request;
+    r.threads = threads_;
+    run_sweep_cpu(r, consume, progress);
+  }
 
  private:
   int threads_;

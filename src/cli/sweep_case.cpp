@@ -1,0 +1,150 @@
+// run_sweep_case (cli/sweep_case.hpp): the body of `coxa sweep`, shared with demo and cohort.
+#include "cli/sweep_case.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <optional>
+
+#include "cli/sweep_writer.hpp"
+#include "coxa/backend.hpp"
+#include "coxa/error.hpp"
+#include "coxa/hdf5_file.hpp"
+#include "coxa/model_file.hpp"
+#include "coxa/pose_coverage.hpp"
+#include "coxa/sweep.hpp"
+
+namespace coxa::cli {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Per-chunk progress: a redrawn bar on a terminal, else a log line about every 10 %.
+class Progress {
+ public:
+  explicit Progress(ProgressStyle style) : style_(style), start_(Clock::now()) {}
+  void operator()(std::size_t done, std::size_t total) {
+    if (style_ == ProgressStyle::none) return;
+    const double s = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double rate = s > 0 ? static_cast<double>(done) / s : 0.0;
+    const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
+    const double pct = total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100;
+    if (style_ == ProgressStyle::bar) {
+      const int width = 30, filled = static_cast<int>(pct / 100.0 * width);
+      std::fprintf(stderr, "\r[%s%s] %5.1f%%  %zu/%zu poses  %.0f poses/s  ETA %.0f s ",
+                   std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                   std::string(static_cast<std::size_t>(width - filled), ' ').c_str(), pct, done,
+                   total, rate, eta);
+      if (done == total) std::fprintf(stderr, "\n");
+      std::fflush(stderr);
+      return;
+    }
+    if (pct + 1e-9 >= next_pct_ || done == total) {
+      spdlog::info("sweep {:.0f}%: {}/{} poses, {:.0f} poses/s, ETA {:.0f} s", pct, done, total,
+                   rate, eta);
+      while (next_pct_ <= pct + 1e-9) next_pct_ += 10.0;
+    }
+  }
+
+ private:
+  ProgressStyle style_;
+  Clock::time_point start_;
+  double next_pct_ = 10.0;
+};
+
+}  // namespace
+
+SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
+  const Config& config = rq.config;
+  const std::vector<double> anterior = grid_values(config.sweep.anterior_deg);
+  const std::vector<double> lateral = grid_values(config.sweep.lateral_deg);
+  if (rq.chunk_poses == 0) throw ConfigError("chunk: 0 poses per chunk; expected at least 1");
+  std::unique_ptr<Backend> backend = make_backend(rq.backend, rq.threads);
+
+  const auto t0 = Clock::now();
+  JointModel model;
+  std::optional<LabelVolume> labels;
+  {
+    const h5::File in = h5::File::open_read(rq.model_path);
+    model = read_model(in);
+    if (in.exists("/model/labels")) labels = read_labels(in);
+  }
+  const Cut cut = cut_from_config(config.osteotomy, model);
+  const Fragment fragment = cut_fragment(model, labels ? &*labels : nullptr, cut);
+  // Coverage per pose needs the bones: the label volume of a CT model. A model from meshes has
+  // none, and its sweep records NaN coverage (the lce_deg_max constraint is then not applied).
+  std::optional<PoseCoverage> pose_coverage;
+  if (labels) {
+    try {
+      pose_coverage.emplace(model, *labels, fragment, config.joint_surface);
+    } catch (const InputError& e) {
+      spdlog::warn("no coverage per pose: {}", e.what());
+    }
+  } else {
+    spdlog::info("the model has no label volume: coverage per pose is not measured");
+  }
+  labels.reset();  // Why: the label volume is the largest thing in memory and is done with.
+  spdlog::info("fragment: {} of {} joint-surface triangles move{}",
+               std::count(fragment.triangle_moves.begin(), fragment.triangle_moves.end(), 1),
+               model.surface.size(),
+               fragment.voxels ? fmt::format(", {} bone voxels", fragment.voxels) : std::string());
+
+  SweepRequest req;
+  req.model = &model;
+  req.fragment = fragment;
+  req.params = mechanics_params(config, model);
+  req.joint_surface = config.joint_surface;
+  req.anterior_deg = anterior;
+  req.lateral_deg = lateral;
+  req.fields = rq.fields;
+  req.chunk_poses = rq.chunk_poses;
+  req.threads = rq.threads;
+  if (pose_coverage)
+    req.coverage = [&pose_coverage](const Pose& pose) { return pose_coverage->at(pose); };
+  spdlog::info("sweep: {} x {} = {} poses (anterior {}..{} deg, lateral {}..{} deg), chunks of {}",
+               anterior.size(), lateral.size(), anterior.size() * lateral.size(), anterior.front(),
+               anterior.back(), lateral.front(), lateral.back(), rq.chunk_poses);
+
+  SweepCaseResult res;
+  res.baseline = solve_pose_direct(model, fragment, req.params, config.joint_surface, Pose{});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // The baseline's coverage comes from the sweep's own measure, so it matches pose (0, 0).
+  res.baseline_coverage = req.coverage ? req.coverage(Pose{}) : Coverage{nan, nan, nan, nan};
+  res.model_coverage = model.coverage.value_or(Coverage{nan, nan, nan, nan});
+
+  AtomicPath target(rq.out_path);
+  {
+    h5::File file = h5::File::create(target.temp());
+    SweepWriter writer(file, anterior, lateral, model.surface.size(), rq.fields);
+    Progress progress(rq.progress);
+    backend->sweep(
+        req, [&](const SweepChunk& c) { writer.write_chunk(c); },
+        [&](std::size_t done, std::size_t total) { progress(done, total); });
+    res.optimum = find_optimum(writer.optimum_search(config.sweep.lce_deg_max));
+    writer.write_result(res.optimum, res.baseline, res.baseline_coverage,
+                        config.sweep.zone_margin_pct);
+    res.backend = backend->name();
+    res.device = backend->device();
+    write_provenance(file, FileProvenance{to_toml(config), res.backend, res.device, rq.command});
+    write_model(file, model);
+    res.failed_poses = writer.failed_poses();
+    res.poses = writer.poses();
+    file.close();
+  }
+  target.commit();
+  res.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const bool base_ok = res.baseline.status == SolveStatus::ok;
+  res.reduction_pct = res.optimum.found && base_ok
+                          ? 100.0 * (res.baseline.peak_pressure_mpa - res.optimum.peak_pressure_mpa) /
+                                res.baseline.peak_pressure_mpa
+                          : nan;
+  return res;
+}
+
+}  // namespace coxa::cli
