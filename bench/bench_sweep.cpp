@@ -1,5 +1,5 @@
 // Sweep throughput (complete pose-solves per second): the batched matrix-product formulation
-// of sweep-math.md against the direct per-pose path, side by side in one run, on a 20k-triangle
+// of sweep-math.md and the fused per-pose path (the GPU code) against the direct per-pose path, side by side in one run, on a 20k-triangle
 // joint (the demo's analytic socket at 58 rings), 1 and all threads. Smoke size: 1k triangles.
 #include <benchmark/benchmark.h>
 
@@ -22,14 +22,16 @@ const coxa::JointModel& model_with_rings(int rings) {
   return it->second;
 }
 
-// Args: rings, formulation (0 batched, 1 direct), threads, poses per side.
+// Args: rings, formulation (0 batched, 1 direct, 2 fused), threads, poses per side.
 void BM_Sweep(benchmark::State& state) {
   const coxa::JointModel& model = model_with_rings(static_cast<int>(state.range(0)));
   coxa::SweepRequest req;
   req.model = &model;
   req.fragment = coxa::cut_fragment(model, nullptr, coxa::Cut{});
   req.params = coxa::mechanics_params(coxa::Config{}, model);
-  req.formulation = state.range(1) == 0 ? "batched" : "direct";
+  static const char* const kFormulation[] = {"batched", "direct", "fused"};
+  req.formulation = kFormulation[state.range(1)];
+  state.SetLabel(req.formulation);
   req.threads = static_cast<int>(state.range(2));
   const auto side = static_cast<std::size_t>(state.range(3));
   for (std::size_t i = 0; i < side; ++i) {
@@ -56,8 +58,10 @@ void BM_Sweep(benchmark::State& state) {
 BENCHMARK(BM_Sweep)
     ->Args({13, 0, 1, 8})    // smoke: 1k triangles
     ->Args({58, 0, 1, 16})   // 20k triangles, batched, 1 thread
+    ->Args({58, 2, 1, 16})   // 20k triangles, fused, 1 thread
     ->Args({58, 1, 1, 4})    // 20k triangles, direct, 1 thread
     ->Args({58, 0, 2, 16})   // batched, 2 threads
+    ->Args({58, 2, 2, 16})   // fused, 2 threads
     ->Args({58, 1, 2, 6})    // direct, 2 threads
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();  // wall time: the work runs on worker threads

@@ -39,8 +39,9 @@ struct SweepRequest {
   JointSurfaceConfig joint_surface;
   std::vector<double> anterior_deg, lateral_deg;  // the grid
   bool fields = false;
-  // "batched": the matrix-product formulation of sweep-math.md (default, faster); "direct":
-  // posed_model + solve_contact per pose (the reference). Both give the same answers.
+  // "batched": the matrix-product formulation of sweep-math.md (default, fastest on a CPU);
+  // "fused": the same per-pose code assembling pose by pose (what a GPU thread runs);
+  // "direct": posed_model + solve_contact per pose (the reference). All give the same answers.
   std::string formulation = "batched";
   std::size_t chunk_poses = 1024;           // poses per chunk (memory bound)
   int threads = 0;                          // CPU threads, 0 = all cores

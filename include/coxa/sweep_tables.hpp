@@ -1,42 +1,53 @@
-// The sweep as matrix products (../shared/design/sweep-math.md): element matrices computed
-// once per model about the rotation centre o with unit thickness, carried to every pose by
-// K(pose) = T [sum_e w_e Khat_e] T^T, T = blockdiag(R, R), w_e = active_e / h_e(pose). The
-// assembly of a chunk of poses is one product W (P x N) * Khat (N x 21); the normal strains of
-// all triangles are B0 (N x 6) * V (6 x P) with V = T^T U.
+// The triangle tables of the sweep (../shared/design/sweep-math.md) and the CPU pose loop.
+// Element matrices are computed once per model about the rotation centre o with unit
+// thickness and carried to every pose by K(pose) = T [sum_e w_e Khat_e] T^T (moving
+// triangles) + sum_e w_e Khat_e (fixed ones), w_e = active_e / h_e(pose). Rows are stored
+// moving-first so both groups are contiguous; model_index maps rows back to triangles.
+// The per-pose code is include/coxa/detail/pose_solve.hpp, shared with the CUDA backend.
 #pragma once
-#include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
+#include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
+#include "coxa/detail/pose_solve.hpp"
 #include "coxa/osteotomy.hpp"
 #include "coxa/sweep.hpp"
 
 namespace coxa {
 
 struct SweepTables {
-  using Rows21 = Eigen::Matrix<double, Eigen::Dynamic, 21, Eigen::RowMajor>;
-  using Rows6 = Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>;
-  Rows21 k_hat;    // exact element stiffness about o with h = 1 (N x 21)
-  Rows21 k_check;  // one spring at the circumcentre, h = 1, area-weighted (zero-mode check)
-  Rows6 b_normal;  // [n, (c - o) x n] per triangle: delta_n = b . V
-  std::vector<Eigen::Vector3d> centroid_offset, normal, check_offset;  // about o, unmoved
-  std::vector<double> area_mm2;
-  // What moved_thickness and still_faces_head need of the unmoved triangle, precomputed.
-  std::vector<double> thickness_mm, radial0_mm, facing0;
-  std::vector<std::uint8_t> moves;
-  double kn_h = 0, ks_h = 0;  // stiffness per area times thickness, MPa
-  Eigen::Vector3d center{0, 0, 0};  // o
+  int n = 0, n_moving = 0;
+  std::vector<double> k_table;  // n x 42 row-major: [Khat (21) | Kcheck (21)] per row
+  std::vector<double> b_normal;  // n x 6
+  std::vector<double> ox, oy, oz, nx, ny, nz, cx, cy, cz;
+  std::vector<double> area_mm2, thickness_mm, radial0_mm, facing0;
+  std::vector<std::uint64_t> set_key;
+  std::vector<std::int32_t> model_index;
+  detail::PoseTablesView scalars;  // the scalar parameters (pointers unset)
+
+  // The tables with pointers into this object's vectors (host memory).
+  detail::PoseTablesView view() const;
 };
 
 SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment,
-                               const MechanicsParams& params);
+                               const MechanicsParams& params, const JointSurfaceConfig& config);
 
-// Solves the poses [first, first + count) of the grid (anterior-major) with the batched
-// formulation; outcomes (and, when fields is non-null, count x N pressures) are filled in.
-void solve_poses_batched(const JointModel& model, const SweepTables& tables,
-                         const MechanicsParams& params, const JointSurfaceConfig& config,
-                         const std::vector<Pose>& poses, std::vector<PoseOutcome>& outcomes,
-                         float* fields);
+// Rotation (row-major) and translation of a pose, as posed_model applies them.
+void pose_transform(const Pose& pose, double* r9, double* t3);
+
+PoseOutcome outcome_from_totals(const detail::PoseTotals& totals);
+
+// How the CPU assembles a pose's first stiffness: "batched" = one matrix product W * K for a
+// batch of poses (sweep-math.md), "fused" = summed per pose while the weights are computed
+// (the code the GPU runs). Both then iterate with detail::pose_iterate.
+enum class CpuAssembly { batched, fused };
+
+// Solves `poses` on the calling thread; outcomes are filled in and, when fields is non-null
+// (poses.size() x model triangles, zeroed), each pose's pressure map.
+void solve_poses_cpu(const SweepTables& tables, CpuAssembly assembly,
+                     const std::vector<Pose>& poses, std::vector<PoseOutcome>& outcomes,
+                     float* fields);
 
 }  // namespace coxa

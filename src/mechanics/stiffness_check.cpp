@@ -1,5 +1,7 @@
 #include "mechanics/stiffness_check.hpp"
 
+#include "coxa/detail/zero_mode_check.hpp"
+
 #include <Eigen/Dense>
 
 #include "coxa/detail/element_stiffness.hpp"
@@ -32,23 +34,8 @@ double stiffness_ratio(const JointModel& model, const ElementTable& table,
 
 double stiffness_ratio_from(const double* k_full, double area, const Eigen::Vector3d& first,
                             double second, PelvisDofs dofs) {
-  if (!(area > 0.0)) return 0.0;
-  const Eigen::Matrix<double, 6, 6> k =
-      Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(k_full);
-  const Eigen::Matrix3d ktt = k.topLeftCorner<3, 3>();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> tt(ktt);
-  const double tmax = tt.eigenvalues().maxCoeff();
-  if (!(tmax > 0.0)) return 0.0;
-  const double translation_ratio = tt.eigenvalues().minCoeff() / tmax;
-  if (dofs == PelvisDofs::translation || translation_ratio <= 0.0) return translation_ratio;
-  const Eigen::Matrix3d ktr = k.topRightCorner<3, 3>();
-  const Eigen::Matrix3d krr = k.bottomRightCorner<3, 3>();
-  const Eigen::Matrix3d schur = krr - ktr.transpose() * ktt.ldlt().solve(ktr);
-  const Eigen::Vector3d mean = first / area;
-  const double l2 = second / area - mean.squaredNorm();
-  if (!(l2 > 0.0)) return 0.0;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> rr(schur);
-  return std::min(translation_ratio, rr.eigenvalues().minCoeff() / (tmax * l2));
+  const double f[3] = {first.x(), first.y(), first.z()};
+  return detail::zero_mode_ratio(k_full, area, f, second, dofs == PelvisDofs::all);
 }
 
 }  // namespace coxa::mechanics

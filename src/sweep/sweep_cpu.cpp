@@ -58,12 +58,13 @@ std::string run_sweep_cpu(const SweepRequest& req, const ChunkConsumer& consume,
   const std::size_t chunk = std::max<std::size_t>(1, req.chunk_poses);
   const int threads = sweep::resolve_threads(req.threads);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (req.formulation != "batched" && req.formulation != "direct")
-    throw ConfigError(fmt::format("sweep formulation '{}'; expected batched or direct",
+  if (req.formulation != "batched" && req.formulation != "fused" && req.formulation != "direct")
+    throw ConfigError(fmt::format("sweep formulation '{}'; expected batched, fused or direct",
                                   req.formulation));
-  const bool batched = req.formulation == "batched";
+  const bool batched = req.formulation != "direct";
+  const CpuAssembly assembly = req.formulation == "fused" ? CpuAssembly::fused : CpuAssembly::batched;
   SweepTables tables;
-  if (batched) tables = build_sweep_tables(*req.model, req.fragment, req.params);
+  if (batched) tables = build_sweep_tables(*req.model, req.fragment, req.params, req.joint_surface);
   constexpr std::size_t kBatch = 32;  // poses per product: amortises reading the tables
   for (std::size_t first = 0; first < total; first += chunk) {
     SweepChunk out;
@@ -84,8 +85,8 @@ std::string run_sweep_cpu(const SweepRequest& req, const ChunkConsumer& consume,
         std::vector<Pose> poses;
         for (std::size_t i = lo; i < hi; ++i) poses.push_back(pose_of(first + i));
         std::vector<PoseOutcome> outcomes;
-        solve_poses_batched(*req.model, tables, req.params, req.joint_surface, poses, outcomes,
-                            req.fields ? out.pressure_mpa.data() + lo * m : nullptr);
+        solve_poses_cpu(tables, assembly, poses, outcomes,
+                        req.fields ? out.pressure_mpa.data() + lo * m : nullptr);
         for (std::size_t i = lo; i < hi; ++i) {
           out.outcomes[i] = outcomes[i - lo];
           out.outcomes[i].coverage =

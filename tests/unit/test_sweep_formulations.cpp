@@ -33,10 +33,12 @@ Case phantom_case(double lce_deg) {
 
 void expect_same(const Case& c, const MechanicsParams& params, const std::vector<Pose>& poses) {
   const JointSurfaceConfig js;
-  const SweepTables tables = build_sweep_tables(c.model, c.fragment, params);
+  const SweepTables tables = build_sweep_tables(c.model, c.fragment, params, js);
+  for (CpuAssembly assembly : {CpuAssembly::batched, CpuAssembly::fused}) {
+  SCOPED_TRACE(assembly == CpuAssembly::batched ? "batched" : "fused");
   std::vector<PoseOutcome> fast;
-  std::vector<float> fields(poses.size() * c.model.surface.size());
-  solve_poses_batched(c.model, tables, params, js, poses, fast, fields.data());
+  std::vector<float> fields(poses.size() * c.model.surface.size(), 0.0f);
+  solve_poses_cpu(tables, assembly, poses, fast, fields.data());
   int compared = 0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const ContactResult ref = solve_pose_direct(c.model, c.fragment, params, js, poses[i]);
@@ -53,6 +55,7 @@ void expect_same(const Case& c, const MechanicsParams& params, const std::vector
     ++compared;
   }
   EXPECT_GT(compared, static_cast<int>(poses.size()) / 2);
+  }
 }
 
 TEST(SweepFormulation, BatchedEqualsDirectOnADysplasticPhantomGrid) {

@@ -1,0 +1,496 @@
+// The per-pose physics of the sweep, written once for host and device (COXA_HD): the CPU
+// backend calls it in a loop over poses on its threads, the CUDA backend calls it with one
+// GPU thread per pose. Formulation: ../shared/design/sweep-math.md. For a pose (R, t) about
+// the rotation centre o:
+//   w_e = 1 / h_e(pose) for springs that still face femoral cartilage, else 0
+//   K   = T [sum_moving w_e Khat_e] T^T + sum_fixed w_e Khat_e,   T = blockdiag(R, R)
+//   delta_n,e = b_e . V,  V = T^T U (moving) or U (fixed),  p_e = kn h_e0-free: kn_h w_e delta_e
+// and the active set is pruned exactly as solve_contact does (src/mechanics/contact_solver.cpp:
+// the same tolerance, the same single-change fallback on a cycle, the same ambiguity rule and
+// statuses), so every backend and the direct path agree pose by pose.
+//
+// Memory per pose is two or three bits per triangle (candidate, active, next): delta_e and w_e
+// are recomputed from the triangle tables when needed instead of stored, which is what lets a
+// GPU run a million poses at once. Cycle detection keeps 64-bit Zobrist hashes of the active
+// sets seen (a random key per triangle, XOR-ed), not the sets; two different sets share a hash
+// with probability 2^-64 per comparison.
+#pragma once
+#include <cmath>
+#include <cstdint>
+
+#include "coxa/detail/cholesky.hpp"
+#include "coxa/detail/hd.hpp"
+#include "coxa/detail/packed_sym6.hpp"
+#include "coxa/detail/zero_mode_check.hpp"
+
+namespace coxa::detail {
+
+// Read-only triangle tables of one model and fragment, in "moving first" order: triangles
+// [0, n_moving) move with the fragment, [n_moving, n) stay with the pelvis. Host or device
+// pointers (the CUDA backend copies the host tables once per model).
+struct PoseTablesView {
+  int n = 0, n_moving = 0;
+  const double* k_hat = nullptr;     // n rows of 21: exact element stiffness about o, h = 1
+  const double* k_check = nullptr;   // n rows of 21: one spring at the circumcentre, h = 1
+  long long k_row_stride = 21;       // doubles between rows of k_hat (and of k_check)
+  const double* b_normal = nullptr;  // n x 6: [n, (c - o) x n]
+  const double *ox = nullptr, *oy = nullptr, *oz = nullptr;  // centroid - o, mm
+  const double *nx = nullptr, *ny = nullptr, *nz = nullptr;  // unit spring normal
+  const double *cx = nullptr, *cy = nullptr, *cz = nullptr;  // circumcentre - o, mm
+  const double* area_mm2 = nullptr;
+  const double* thickness_mm = nullptr;  // measured h0; nullptr: h = radial - head radius
+  const double* radial0_mm = nullptr;    // |centroid - head centre|, unmoved
+  const double* facing0 = nullptr;       // normal . unit(head centre - centroid), unmoved
+  const std::uint64_t* set_key = nullptr;  // Zobrist key per triangle
+  const std::int32_t* model_index = nullptr;  // table row -> triangle of the model (fields)
+  double center_mm[3] = {0, 0, 0};       // o
+  double head_center_mm[3] = {0, 0, 0};
+  double head_radius_mm = 0, max_gap_mm = 0, cos_max_normal = 0;
+  double constant_thickness_mm = 0;      // > 0: every spring uses this h
+  double min_thickness_mm = 0;
+  double kn_h = 0;                       // normal stiffness per area times h, MPa
+  int ndof = 6;                          // 6: all pelvis DOFs; 3: translation only
+  double contact_tolerance = 1e-4, zero_mode_ratio = 1e-6;
+  int max_iterations = 100;
+  double force_n[3] = {0, 0, 0}, force_point_mm[3] = {0, 0, 0};
+};
+
+// Lowest set bit and population count of a bit-set word, on host and device.
+COXA_HD int lowest_bit(std::uint32_t x) {
+#if defined(__CUDA_ARCH__)
+  return __ffs(static_cast<int>(x)) - 1;
+#else
+  return __builtin_ctz(x);
+#endif
+}
+COXA_HD int bit_count(std::uint32_t x) {
+#if defined(__CUDA_ARCH__)
+  return __popc(x);
+#else
+  return __builtin_popcount(x);
+#endif
+}
+
+// max/min without fmax's NaN rules, which compilers turn into library calls on the host.
+COXA_HD double max_of(double a, double b) { return a > b ? a : b; }
+COXA_HD double min_of(double a, double b) { return a < b ? a : b; }
+
+// Active sets remembered for cycle detection (cycles longer than this end as not_converged).
+inline constexpr int kPoseHistory = 128;
+// A cycle whose flips are all this small relative to the largest |delta| is a boundary tie
+// (as in solve_contact).
+inline constexpr double kAmbiguousFraction = 1e-3;
+
+// One pose: rotation R (row-major) about o and translation t; the femoral head centre in the
+// fragment's unmoved frame, so a moving triangle needs no rotation to measure its gap.
+struct PoseFrame {
+  double r[9];
+  double t[3];
+  double head_moving[3];  // R^T (H - o - t)
+  double head_fixed[3];   // H - o
+};
+
+COXA_HD PoseFrame make_pose_frame(const PoseTablesView& v, const double* r, const double* t) {
+  PoseFrame f;
+  for (int i = 0; i < 9; ++i) f.r[i] = r[i];
+  double d[3];
+  for (int i = 0; i < 3; ++i) {
+    f.t[i] = t[i];
+    f.head_fixed[i] = v.head_center_mm[i] - v.center_mm[i];
+    d[i] = f.head_fixed[i] - t[i];
+  }
+  for (int i = 0; i < 3; ++i) f.head_moving[i] = r[0 * 3 + i] * d[0] + r[1 * 3 + i] * d[1] + r[2 * 3 + i] * d[2];
+  return f;
+}
+
+// The spring weight 1/h of triangle e at this pose, 0 when it has left the femoral articular
+// surface (gap not in (0, max_gap], or turned away from the head) - as posed_model decides.
+COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
+  const double dx = hc[0] - v.ox[e], dy = hc[1] - v.oy[e], dz = hc[2] - v.oz[e];
+  const double radial = sqrt(dx * dx + dy * dy + dz * dz);
+  const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
+                                         : radial - v.head_radius_mm;
+  const double facing = (v.nx[e] * dx + v.ny[e] * dy + v.nz[e] * dz) / radial;
+  const bool keep = measured > 0.0 && measured <= v.max_gap_mm &&
+                    !(facing < min_of(v.cos_max_normal, v.facing0[e] - 1e-12));
+  const double h = v.constant_thickness_mm > 0 ? v.constant_thickness_mm
+                                               : max_of(measured, v.min_thickness_mm);
+  return keep ? 1.0 / h : 0.0;
+}
+COXA_HD double triangle_weight(const PoseTablesView& v, const PoseFrame& f, int e) {
+  return weight_from(v, e < v.n_moving ? f.head_moving : f.head_fixed, e);
+}
+
+// The packed sums a pose's stiffness is built from (unrotated frame), and the area moments of
+// the active check springs (moving ones unrotated, rotated when used).
+struct PoseSums {
+  double k_move[21], k_fix[21], c_move[21], c_fix[21];
+  double area, first_move[3], first_fix[3], second;
+  int active;               // springs in the set
+  std::uint64_t set_hash;   // XOR of set_key over the set
+};
+
+COXA_HD void clear_sums(PoseSums& s) {
+  for (int i = 0; i < 21; ++i) s.k_move[i] = s.k_fix[i] = s.c_move[i] = s.c_fix[i] = 0.0;
+  s.area = s.second = 0.0;
+  for (int i = 0; i < 3; ++i) s.first_move[i] = s.first_fix[i] = 0.0;
+  s.active = 0;
+  s.set_hash = 0;
+}
+
+// Adds (sign = +1) or removes (-1) the area moments and set membership of triangle e.
+COXA_HD void add_moments(const PoseTablesView& v, int e, double sign, PoseSums& s) {
+  const double a = sign * v.area_mm2[e];
+  double* first = e < v.n_moving ? s.first_move : s.first_fix;
+  first[0] += a * v.cx[e];
+  first[1] += a * v.cy[e];
+  first[2] += a * v.cz[e];
+  s.area += a;
+  s.second += a * (v.cx[e] * v.cx[e] + v.cy[e] * v.cy[e] + v.cz[e] * v.cz[e]);
+  s.active += sign > 0 ? 1 : -1;
+  s.set_hash ^= v.set_key[e];
+}
+
+// Adds sign * w * (Khat_e, Kcheck_e) to the sums of its group.
+COXA_HD void add_stiffness(const PoseTablesView& v, int e, double sw, PoseSums& s) {
+  double* k = e < v.n_moving ? s.k_move : s.k_fix;
+  double* c = e < v.n_moving ? s.c_move : s.c_fix;
+  const double* kh = v.k_hat + e * v.k_row_stride;
+  const double* kc = v.k_check + e * v.k_row_stride;
+  for (int i = 0; i < 21; ++i) {
+    k[i] += sw * kh[i];
+    c[i] += sw * kc[i];
+  }
+}
+
+// full = T unpack(move) T^T + unpack(fix), T = blockdiag(R, R); row-major 6x6.
+COXA_HD void rotated_sum(const double* move, const double* fix, const double* r, double* full) {
+  double m[36];
+  unpack_sym(move, 6, m);
+  double tm[36];  // T M
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const int bi = i / 3 * 3, ri = i % 3;
+      tm[i * 6 + j] = r[ri * 3 + 0] * m[(bi + 0) * 6 + j] + r[ri * 3 + 1] * m[(bi + 1) * 6 + j] +
+                      r[ri * 3 + 2] * m[(bi + 2) * 6 + j];
+    }
+  unpack_sym(fix, 6, full);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const int bj = j / 3 * 3, rj = j % 3;
+      full[i * 6 + j] += tm[i * 6 + bj + 0] * r[rj * 3 + 0] + tm[i * 6 + bj + 1] * r[rj * 3 + 1] +
+                         tm[i * 6 + bj + 2] * r[rj * 3 + 2];
+    }
+}
+
+// Normal relative displacement of triangle e for the pelvis displacement u (about o', global
+// axes) and its fragment-frame version vm = T^T u.
+COXA_HD double normal_delta_of(const double* b, const double* x) {
+  return b[0] * x[0] + b[1] * x[1] + b[2] * x[2] + b[3] * x[3] + b[4] * x[4] + b[5] * x[5];
+}
+COXA_HD double normal_delta(const PoseTablesView& v, int e, const double* u, const double* vm) {
+  return normal_delta_of(v.b_normal + static_cast<long long>(e) * 6, e < v.n_moving ? vm : u);
+}
+
+// Bit sets over the table rows: word i of a set lives at words[i * stride] (stride 1 on the
+// CPU; the number of poses on the GPU, so neighbouring threads read neighbouring words).
+struct PoseBits {
+  std::uint32_t* candidate;  // w_e > 0 at this pose
+  std::uint32_t* active;
+  std::uint32_t* next;
+  long long stride;
+};
+
+COXA_HD int bit_words(int n) { return (n + 31) / 32; }
+
+// Per-pose totals (host and device; the host turns them into PoseOutcome).
+struct PoseTotals {
+  int status = 0;  // SolveStatus values
+  int iterations = 0;
+  int ambiguous_springs = 0;
+  double peak_pressure_mpa = 0, mean_pressure_mpa = 0, contact_area_mm2 = 0;
+};
+
+// Status codes as in coxa::SolveStatus (contact_solver.hpp), repeated here for device code.
+enum PoseStatus : int {
+  kPoseOk = 0, kPoseNoContact = 1, kPoseZeroMode = 2, kPoseSingular = 3,
+  kPoseNotConverged = 4, kPoseCycling = 5, kPoseNoSprings = 6
+};
+
+// Weights of triangles [e0, e1) of one group (all moving or all fixed; hc = the head centre
+// in that group's frame). Accumulates into local copies (so the compiler need not assume the
+// sums alias the tables) and ORs the candidate bits into their words.
+template <bool kAssemble>
+COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
+                           double* k, double* c, double* first, PoseSums& s,
+                           std::uint32_t* candidate, long long stride, double* w_out) {
+  double kk[21], cc[21];
+  for (int i = 0; i < 21; ++i) kk[i] = cc[i] = 0.0;
+  double area = 0, f0 = 0, f1 = 0, f2 = 0, second = 0;
+  int count = 0;
+  std::uint64_t hash = 0;
+  std::uint32_t word = 0;
+  for (int e = e0; e < e1; ++e) {
+    const double w = weight_from(v, hc, e);
+    const bool keep = w > 0.0;
+    if (w_out) w_out[e] = w;
+    if (keep) {
+      word |= 1u << (e & 31);
+      const double a = v.area_mm2[e];
+      area += a;
+      f0 += a * v.cx[e];
+      f1 += a * v.cy[e];
+      f2 += a * v.cz[e];
+      second += a * (v.cx[e] * v.cx[e] + v.cy[e] * v.cy[e] + v.cz[e] * v.cz[e]);
+      ++count;
+      hash ^= v.set_key[e];
+      if (kAssemble) {
+        const double* kh = v.k_hat + e * v.k_row_stride;
+        const double* kc = v.k_check + e * v.k_row_stride;
+        for (int i = 0; i < 21; ++i) {
+          kk[i] += w * kh[i];
+          cc[i] += w * kc[i];
+        }
+      }
+    }
+    if ((e & 31) == 31 || e + 1 == e1) {
+      candidate[(e >> 5) * stride] |= word;
+      word = 0;
+    }
+  }
+  if (kAssemble)
+    for (int i = 0; i < 21; ++i) {
+      k[i] += kk[i];
+      c[i] += cc[i];
+    }
+  s.area += area;
+  first[0] += f0;
+  first[1] += f1;
+  first[2] += f2;
+  s.second += second;
+  s.active += count;
+  s.set_hash ^= hash;
+}
+
+// Weights of every triangle at this pose: sets the candidate and active bits and the moments
+// and hash; the stiffness sums are added here too when `assemble` (the fused path) - the
+// batched CPU path gets them from one matrix product instead. w_out (if set) receives w_e.
+// triangle_weight is the same rule for one triangle (used where a weight is needed again).
+COXA_HD void pose_weights(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
+                          bool assemble, PoseSums& s, double* w_out) {
+  clear_sums(s);
+  const int words = bit_words(v.n);
+  for (int wi = 0; wi < words; ++wi) bits.candidate[wi * bits.stride] = 0u;
+  if (assemble) {
+    group_weights<true>(v, f.head_moving, 0, v.n_moving, s.k_move, s.c_move, s.first_move, s,
+                        bits.candidate, bits.stride, w_out);
+    group_weights<true>(v, f.head_fixed, v.n_moving, v.n, s.k_fix, s.c_fix, s.first_fix, s,
+                        bits.candidate, bits.stride, w_out);
+  } else {
+    group_weights<false>(v, f.head_moving, 0, v.n_moving, s.k_move, s.c_move, s.first_move, s,
+                         bits.candidate, bits.stride, w_out);
+    group_weights<false>(v, f.head_fixed, v.n_moving, v.n, s.k_fix, s.c_fix, s.first_fix, s,
+                         bits.candidate, bits.stride, w_out);
+  }
+  for (int wi = 0; wi < words; ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
+}
+
+// The active-set iteration from the sums of the candidate springs: solve, prune, re-solve,
+// until the set is stable; fills the totals and (if `field` is set, zeroed by the caller) the
+// pressure of every triangle, at field[model_index[e]]. w (if set) is the cache pose_weights
+// filled; without it weights are recomputed where needed. delta (n doubles, with w) lets a CPU
+// compute every strain once per pass in a dense loop the compiler vectorises; a GPU thread,
+// short of memory, recomputes them instead (same numbers).
+COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
+                          PoseSums& s, const double* w, PoseTotals& out, float* field,
+                          double* delta = nullptr) {
+  out = PoseTotals{};
+  if (s.active == 0) {
+    out.status = kPoseNoSprings;
+    return;
+  }
+  const int words = bit_words(v.n);
+  const int nd = v.ndof;
+  double load[6];
+  {
+    const double* F = v.force_n;
+    double arm[3];
+    for (int i = 0; i < 3; ++i) arm[i] = v.force_point_mm[i] - (v.center_mm[i] + f.t[i]);
+    load[0] = F[0];
+    load[1] = F[1];
+    load[2] = F[2];
+    load[3] = arm[1] * F[2] - arm[2] * F[1];
+    load[4] = arm[2] * F[0] - arm[0] * F[2];
+    load[5] = arm[0] * F[1] - arm[1] * F[0];
+  }
+  std::uint64_t seen[kPoseHistory];
+  int n_seen = 0;
+  bool single = false, converged = false;
+  int status = kPoseOk, it = 0;
+  double u[6] = {0, 0, 0, 0, 0, 0}, vm[6] = {0, 0, 0, 0, 0, 0};
+  const double* r = f.r;
+  for (it = 1; it <= v.max_iterations; ++it) {
+    {  // seen.insert(active)
+      bool present = false;
+      for (int i = 0; i < n_seen; ++i) present = present || seen[i] == s.set_hash;
+      if (!present && n_seen < kPoseHistory) seen[n_seen++] = s.set_hash;
+    }
+    double full[36];
+    rotated_sum(s.c_move, s.c_fix, r, full);
+    double first[3];
+    for (int i = 0; i < 3; ++i)
+      first[i] = r[i * 3 + 0] * s.first_move[0] + r[i * 3 + 1] * s.first_move[1] +
+                 r[i * 3 + 2] * s.first_move[2] + s.first_fix[i];
+    if (zero_mode_ratio(full, s.area, first, s.second, nd == 6) < v.zero_mode_ratio) {
+      status = kPoseZeroMode;
+      break;
+    }
+    rotated_sum(s.k_move, s.k_fix, r, full);
+    double a[36];
+    for (int i = 0; i < nd; ++i)
+      for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
+    if (!cholesky_factor(a, nd)) {
+      status = kPoseSingular;
+      break;
+    }
+    double b[6];
+    for (int i = 0; i < nd; ++i) b[i] = load[i];
+    cholesky_solve(a, nd, b);
+    for (int i = 0; i < 6; ++i) u[i] = i < nd ? b[i] : 0.0;
+    for (int i = 0; i < 3; ++i) {
+      vm[i] = r[0 * 3 + i] * u[0] + r[1 * 3 + i] * u[1] + r[2 * 3 + i] * u[2];
+      vm[3 + i] = r[0 * 3 + i] * u[3] + r[1 * 3 + i] * u[4] + r[2 * 3 + i] * u[5];
+    }
+    // Pass 1: the scale of the strains (the tolerance is relative to it).
+    double scale = 0.0;
+    if (delta && w) {
+      for (int e = 0; e < v.n; ++e) {
+        const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? vm : u);
+        delta[e] = d;
+        scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
+      }
+    } else {
+      for (int wi = 0; wi < words; ++wi) {
+        std::uint32_t c = bits.candidate[wi * bits.stride];
+        while (c) {
+          const int e = wi * 32 + lowest_bit(c);
+          c &= c - 1;
+          scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
+        }
+      }
+    }
+    const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
+    const double eps = tol * scale;
+    // Pass 2: the next set, what changes, the largest change.
+    int changes = 0, n_next = 0, worst_e = -1;
+    double worst = -1.0;
+    std::uint64_t next_hash = s.set_hash;
+    for (int wi = 0; wi < words; ++wi) {
+      const std::uint32_t c = bits.candidate[wi * bits.stride];
+      if (!c) {
+        bits.next[wi * bits.stride] = 0u;
+        continue;
+      }
+      const std::uint32_t act = bits.active[wi * bits.stride];
+      // Branch-free over the word: kept = (d > eps) or (active and d >= -eps).
+      std::uint32_t above = 0, holds = 0;
+      const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
+      for (int e = e0; e < e1; ++e) {
+        const double d = delta && w ? delta[e] : ((c >> (e - e0)) & 1u) ? normal_delta(v, e, u, vm) : 0.0;
+        above |= static_cast<std::uint32_t>(d > eps) << (e - e0);
+        holds |= static_cast<std::uint32_t>(d >= -eps) << (e - e0);
+      }
+      const std::uint32_t nx = (above | (act & holds)) & c;
+      std::uint32_t diff = nx ^ act;
+      while (diff) {
+        const int e = e0 + lowest_bit(diff);
+        diff &= diff - 1;
+        const double d = delta && w ? delta[e] : normal_delta(v, e, u, vm);
+        ++changes;
+        next_hash ^= v.set_key[e];
+        if (fabs(d) > worst) {
+          worst = fabs(d);
+          worst_e = e;
+        }
+      }
+      n_next += bit_count(nx);
+      bits.next[wi * bits.stride] = nx;
+    }
+    // After a cycle, change one spring per pass: the next set is the current one with the
+    // largest offender flipped.
+    auto flip_worst_only = [&]() {
+      for (int wi = 0; wi < words; ++wi) bits.next[wi * bits.stride] = bits.active[wi * bits.stride];
+      const int wi = worst_e / 32, bit = worst_e % 32;
+      const std::uint32_t act = bits.active[wi * bits.stride];
+      bits.next[wi * bits.stride] = act ^ (1u << bit);
+      n_next = s.active + (((act >> bit) & 1u) ? -1 : 1);
+      next_hash = s.set_hash ^ v.set_key[worst_e];
+      changes = 1;
+    };
+    if (single && changes > 0) flip_worst_only();
+    if (n_next == 0) {
+      status = kPoseNoContact;
+      break;
+    }
+    if (changes == 0) {
+      converged = true;
+      break;
+    }
+    bool seen_next = false;
+    for (int i = 0; i < n_seen; ++i) seen_next = seen_next || seen[i] == next_hash;
+    if (seen_next) {
+      if (worst <= kAmbiguousFraction * scale) {
+        out.ambiguous_springs = changes;
+        converged = true;
+        break;
+      }
+      if (single) {
+        status = kPoseCycling;
+        break;
+      }
+      single = true;
+      n_seen = 1;
+      seen[0] = s.set_hash;
+      flip_worst_only();
+    }
+    // Update the sums by the springs that changed (the seed's subtract-K_e update).
+    for (int wi = 0; wi < words; ++wi) {
+      const std::uint32_t act = bits.active[wi * bits.stride];
+      const std::uint32_t nx = bits.next[wi * bits.stride];
+      std::uint32_t diff = act ^ nx;
+      while (diff) {
+        const int bit = lowest_bit(diff);
+        diff &= diff - 1;
+        const int e = wi * 32 + bit;
+        const double sign = ((nx >> bit) & 1u) ? 1.0 : -1.0;
+        const double we = w ? w[e] : triangle_weight(v, f, e);
+        add_stiffness(v, e, sign * we, s);
+        add_moments(v, e, sign, s);
+      }
+      bits.active[wi * bits.stride] = nx;
+    }
+  }
+  out.iterations = it < v.max_iterations ? it : v.max_iterations;
+  if (status == kPoseOk && !converged) status = kPoseNotConverged;
+  out.status = status;
+  if (status != kPoseOk) return;
+  double peak = 0.0, weighted = 0.0, contact = 0.0;
+  for (int wi = 0; wi < words; ++wi) {
+    std::uint32_t act = bits.active[wi * bits.stride];
+    while (act) {
+      const int e = wi * 32 + lowest_bit(act);
+      act &= act - 1;
+      const double we = w ? w[e] : triangle_weight(v, f, e);
+      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, u, vm));
+      peak = max_of(peak, pr);
+      weighted += pr * v.area_mm2[e];
+      contact += v.area_mm2[e];
+      if (field) field[v.model_index ? v.model_index[e] : e] = static_cast<float>(pr);
+    }
+  }
+  out.peak_pressure_mpa = peak;
+  out.mean_pressure_mpa = contact > 0 ? weighted / contact : 0.0;
+  out.contact_area_mm2 = contact;
+}
+
+}  // namespace coxa::detail

@@ -1,0 +1,83 @@
+// solve_poses_cpu (include/coxa/sweep_tables.hpp): the CPU's loop over poses around the
+// shared per-pose code. "batched" computes the weights of a batch of poses, assembles all of
+// them with one matrix product per triangle group (W * [Khat | Kcheck], sweep-math.md), then
+// iterates each pose; "fused" does the whole pose in detail:: code, as a GPU thread does.
+#include <Eigen/Core>
+#include <algorithm>
+
+#include "coxa/sweep_tables.hpp"
+
+namespace coxa {
+
+namespace {
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct PoseScratch {
+  std::vector<std::uint32_t> bits;
+  detail::PoseBits view(int n) {
+    const int words = detail::bit_words(n);
+    bits.assign(static_cast<std::size_t>(3 * words), 0u);
+    return detail::PoseBits{bits.data(), bits.data() + words, bits.data() + 2 * words, 1};
+  }
+};
+}  // namespace
+
+void solve_poses_cpu(const SweepTables& t, CpuAssembly assembly, const std::vector<Pose>& poses,
+                     std::vector<PoseOutcome>& outcomes, float* fields) {
+  const detail::PoseTablesView v = t.view();
+  const std::size_t np = poses.size(), n = static_cast<std::size_t>(t.n);
+  const std::size_t m = t.model_index.size();  // model triangles (= n)
+  outcomes.assign(np, PoseOutcome{});
+  std::vector<detail::PoseFrame> frames(np);
+  for (std::size_t q = 0; q < np; ++q) {
+    double r[9], tr[3];
+    pose_transform(poses[q], r, tr);
+    frames[q] = detail::make_pose_frame(v, r, tr);
+  }
+  PoseScratch scratch;
+  detail::PoseTotals totals;
+  if (assembly == CpuAssembly::fused) {
+    std::vector<double> w(n), delta(n);
+    for (std::size_t q = 0; q < np; ++q) {
+      const detail::PoseBits bits = scratch.view(t.n);
+      detail::PoseSums sums;
+      detail::pose_weights(v, frames[q], bits, true, sums, w.data());
+      detail::pose_iterate(v, frames[q], bits, sums, w.data(), totals, fields ? fields + q * m : nullptr,
+                           delta.data());
+      outcomes[q] = outcome_from_totals(totals);
+    }
+    return;
+  }
+  // Batched: weights of all poses, then the assembly products, then the iterations.
+  RowMajor w(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(n));
+  std::vector<detail::PoseSums> sums(np);
+  std::vector<std::uint32_t> bit_store(np * 3 * static_cast<std::size_t>(detail::bit_words(t.n)));
+  const auto words = static_cast<std::size_t>(detail::bit_words(t.n));
+  auto bits_of = [&](std::size_t q) {
+    std::uint32_t* b = bit_store.data() + q * 3 * words;
+    return detail::PoseBits{b, b + words, b + 2 * words, 1};
+  };
+  for (std::size_t q = 0; q < np; ++q)
+    detail::pose_weights(v, frames[q], bits_of(q), false, sums[q], w.row(static_cast<Eigen::Index>(q)).data());
+  const Eigen::Map<const RowMajor> k(t.k_table.data(), static_cast<Eigen::Index>(n), 42);
+  const Eigen::Index nm = t.n_moving, nf = static_cast<Eigen::Index>(n) - nm;
+  RowMajor s_move = w.leftCols(nm) * k.topRows(nm);
+  RowMajor s_fix;
+  if (nf > 0) s_fix = w.rightCols(nf) * k.bottomRows(nf);
+  std::vector<double> delta(n);
+  for (std::size_t q = 0; q < np; ++q) {
+    detail::PoseSums& s = sums[q];
+    const auto row = static_cast<Eigen::Index>(q);
+    for (int i = 0; i < 21; ++i) {
+      s.k_move[i] = s_move(row, i);
+      s.c_move[i] = s_move(row, 21 + i);
+      s.k_fix[i] = nf > 0 ? s_fix(row, i) : 0.0;
+      s.c_fix[i] = nf > 0 ? s_fix(row, 21 + i) : 0.0;
+    }
+    detail::pose_iterate(v, frames[q], bits_of(q), s, w.row(row).data(), totals,
+                         fields ? fields + q * m : nullptr, delta.data());
+    outcomes[q] = outcome_from_totals(totals);
+  }
+}
+
+}  // namespace coxa
