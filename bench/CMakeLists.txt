@@ -31,3 +31,14 @@ if(COXA_BUILD_TESTS)
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_prepare_ct.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
 endif()
+
+# The GPU sweep benchmark (built with the CUDA backend; prints {"skipped": ...} without a GPU).
+if(COXA_WITH_CUDA)
+  add_executable(coxa_bench_cuda_sweep bench_cuda_sweep.cpp)
+  target_include_directories(coxa_bench_cuda_sweep PRIVATE ${PROJECT_SOURCE_DIR}/kernels)
+  target_link_libraries(coxa_bench_cuda_sweep PRIVATE coxa_cuda coxa_core)
+  if(COXA_BUILD_TESTS)
+    add_test(NAME bench_smoke_cuda_sweep
+             COMMAND coxa_bench_cuda_sweep --poses 100 --rings 13 --cpu-poses 100)
+  endif()
+endif()

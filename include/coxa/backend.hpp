@@ -37,7 +37,7 @@ std::unique_ptr<Backend> make_backend(const std::string& name, int threads = 0);
 
 namespace detail {
 std::unique_ptr<Backend> make_cpu_backend(int threads);
-std::unique_ptr<Backend> make_cuda_backend();  // throws BackendUnavailable when not built
+std::unique_ptr<Backend> make_cuda_backend(int threads);  // throws BackendUnavailable when not built
 bool cuda_device_present();
 std::string cuda_status_text();
 }  // namespace detail

@@ -14,10 +14,10 @@ std::string cuda_backend_unavailable_reason() {
 
 std::unique_ptr<Backend> make_backend(const std::string& name, int threads) {
   if (name == "cpu") return detail::make_cpu_backend(threads);
-  if (name == "cuda") return detail::make_cuda_backend();
+  if (name == "cuda") return detail::make_cuda_backend(threads);
   if (name == "auto") {
     if (cuda_backend_available()) {
-      auto backend = detail::make_cuda_backend();
+      auto backend = detail::make_cuda_backend(threads);
       spdlog::info("backend auto: using CUDA on {}", backend->device());
       return backend;
     }

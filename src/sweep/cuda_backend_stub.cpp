@@ -5,7 +5,7 @@
 
 namespace coxa::detail {
 
-std::unique_ptr<Backend> make_cuda_backend() {
+std::unique_ptr<Backend> make_cuda_backend(int) {
   throw BackendUnavailable(
       "backend 'cuda' requested, but this coxa was built without CUDA (COXA_WITH_CUDA=OFF); "
       "rebuild with `cmake --preset cuda` on a machine with nvcc, or use --backend cpu");

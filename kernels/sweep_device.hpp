@@ -1,0 +1,40 @@
+// The GPU half of the CUDA sweep backend, behind a plain C++ interface (implemented in
+// sweep_device.cu) so the host glue (cuda_backend.cpp) includes no CUDA header and the .cu
+// includes no Eigen. One DeviceSweep per GPU: the model's triangle tables are copied once,
+// then chunks of poses are solved with one GPU thread per pose running the shared per-pose
+// code (include/coxa/detail/pose_solve.hpp).
+#pragma once
+#include <cstddef>
+#include <memory>
+
+#include "coxa/detail/pose_solve.hpp"
+
+namespace coxa::cuda {
+
+// Doubles per pose in the pose buffer: the rotation (row-major 3x3) then the translation.
+inline constexpr int kPoseDoubles = 12;
+
+class DeviceSweep {
+ public:
+  // host: the tables with host pointers; max_poses: the largest chunk; fields: also return
+  // every pose's pressure map (max_poses x n floats on the device and in pinned host memory).
+  DeviceSweep(int device, const detail::PoseTablesView& host, std::size_t max_poses, bool fields);
+  ~DeviceSweep();
+  DeviceSweep(const DeviceSweep&) = delete;
+  DeviceSweep& operator=(const DeviceSweep&) = delete;
+
+  // Queues the copy of `count` poses (kPoseDoubles each), the kernel and the copies back on
+  // this device's stream; returns at once. totals()/fields() are valid after wait().
+  void launch(const double* poses, std::size_t count);
+  void wait();
+  const detail::PoseTotals* totals() const;
+  const float* fields() const;  // count x n, model triangle order; nullptr without fields
+  double kernel_ms() const;     // the last chunk's kernel time (CUDA events)
+  std::size_t device_bytes() const;  // device memory held (bounded by max_poses)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coxa::cuda

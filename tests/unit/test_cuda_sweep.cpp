@@ -1,0 +1,137 @@
+// The CUDA sweep against the CPU sweep, pose by pose, on seeded random models, loads and pose
+// grids and on a dysplastic phantom: the same status and iterations for every pose, peak and
+// mean pressure and contact area within 1e-9 relative (both are FP64 and run the same
+// per-pose code), pressure maps within float rounding. Poses whose active set was settled by
+// the boundary-tie rule are counted and reported, not failed. Without a GPU every test here
+// says so and is skipped.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "coxa/backend.hpp"
+#include "coxa/ct_prepare.hpp"
+#include "coxa/phantom.hpp"
+#include "coxa/segmentation.hpp"
+#include "coxa/sweep.hpp"
+#include "test_support.hpp"
+
+namespace coxa {
+namespace {
+
+#define SKIP_WITHOUT_GPU()                                                                  \
+  if (!cuda_backend_available())                                                            \
+  GTEST_SKIP() << "no CUDA backend on this machine (" << cuda_backend_unavailable_reason() \
+               << "); the CUDA sweep is checked on a GPU machine"
+
+struct Collected {
+  std::vector<PoseOutcome> outcomes;
+  std::vector<float> fields;
+  std::size_t chunks = 0;
+};
+
+Collected run(Backend& backend, const SweepRequest& req) {
+  Collected c;
+  backend.sweep(req, [&](const SweepChunk& ch) {
+    EXPECT_EQ(ch.first_pose, c.outcomes.size());
+    c.outcomes.insert(c.outcomes.end(), ch.outcomes.begin(), ch.outcomes.end());
+    c.fields.insert(c.fields.end(), ch.pressure_mpa.begin(), ch.pressure_mpa.end());
+    ++c.chunks;
+  }, {});
+  return c;
+}
+
+// Returns the number of poses compared with status ok.
+int expect_same(const SweepRequest& req) {
+  auto cpu = make_backend("cpu");
+  auto gpu = make_backend("cuda");
+  const Collected a = run(*cpu, req), b = run(*gpu, req);
+  const std::size_t poses = req.anterior_deg.size() * req.lateral_deg.size();
+  EXPECT_EQ(a.outcomes.size(), poses);
+  EXPECT_EQ(b.outcomes.size(), poses);
+  int ok = 0, ambiguous = 0;
+  for (std::size_t i = 0; i < std::min(a.outcomes.size(), b.outcomes.size()); ++i) {
+    const PoseOutcome &x = a.outcomes[i], &y = b.outcomes[i];
+    EXPECT_EQ(x.status, y.status) << "pose " << i;
+    EXPECT_EQ(x.iterations, y.iterations) << "pose " << i;
+    ambiguous += x.ambiguous_springs > 0 || y.ambiguous_springs > 0;
+    if (x.status != SolveStatus::ok || y.status != SolveStatus::ok) continue;
+    ++ok;
+    EXPECT_NEAR(y.peak_pressure_mpa, x.peak_pressure_mpa, 1e-9 * x.peak_pressure_mpa) << i;
+    EXPECT_NEAR(y.mean_pressure_mpa, x.mean_pressure_mpa, 1e-9 * x.mean_pressure_mpa) << i;
+    EXPECT_NEAR(y.contact_area_mm2, x.contact_area_mm2, 1e-9 * x.contact_area_mm2) << i;
+  }
+  if (req.fields) {
+    EXPECT_EQ(a.fields.size(), b.fields.size());
+    std::size_t bad = 0, first_bad = 0;
+    for (std::size_t k = 0; k < std::min(a.fields.size(), b.fields.size()); ++k)
+      if (!(std::abs(b.fields[k] - a.fields[k]) <= 1e-6f * std::abs(a.fields[k]) + 1e-9f) && bad++ == 0)
+        first_bad = k;
+    EXPECT_EQ(bad, 0u) << "first differing pressure value " << first_bad << ": cpu "
+                       << a.fields[first_bad] << ", cuda " << b.fields[first_bad];
+  }
+  std::printf("[ cuda ] %zu poses, %d ok, %d settled by the boundary-tie rule\n", poses, ok, ambiguous);
+  return ok;
+}
+
+TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
+  SKIP_WITHOUT_GPU();
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> angle(-30.0, 40.0), comp(-1.0, 1.0), offset(-2.0, 2.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    AnalyticHip hip;
+    hip.rings = 10 + 6 * trial;
+    hip.half_angle_deg = 70.0 + 3.0 * trial;
+    const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
+    Config config;
+    config.dofs.pelvis = trial % 3 == 2 ? PelvisDofs::translation : PelvisDofs::all;
+    config.springs.model = trial % 2 ? SpringModel::normal : SpringModel::kawai;
+    config.load.preset = LoadPreset::custom;
+    config.load.multiple_of_body_weight = 2.0 + trial;
+    config.load.direction = Eigen::Vector3d(0.5 * comp(rng), 0.3 * comp(rng), -1.0);
+    SweepRequest req;
+    req.model = &model;
+    Cut cut;
+    cut.center_mm = Eigen::Vector3d(offset(rng), offset(rng), offset(rng));  // thickness changes
+    if (trial % 2) {  // a plane through the socket: some triangles stay with the pelvis
+      cut.shape = CutShape::plane;
+      cut.axis = Eigen::Vector3d(comp(rng), comp(rng), 1.0).normalized();
+    }
+    req.fragment = cut_fragment(model, nullptr, cut);
+    req.params = mechanics_params(config, model);
+    for (int i = 0; i < 9; ++i) req.anterior_deg.push_back(angle(rng));
+    for (int i = 0; i < 7; ++i) req.lateral_deg.push_back(angle(rng));
+    req.fields = trial % 2 == 0;
+    req.chunk_poses = 10;  // several chunks through the two-slot pipeline
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    EXPECT_GT(expect_same(req), 0);
+  }
+}
+
+TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {
+  SKIP_WITHOUT_GPU();
+  PhantomSpec spec;
+  spec.lce_deg = 10.0;
+  spec.nx = spec.ny = 176;
+  spec.nz = 150;
+  const HuVolume ct = make_phantom(spec);
+  LabelVolume labels = segment_hip(ct, SegmentationOptions{});
+  const JointModel model = prepare_from_ct(ct, labels, Side::right, JointSurfaceConfig{});
+  SweepRequest req;
+  req.model = &model;
+  req.fragment = cut_fragment(model, &labels, cut_from_config(OsteotomyConfig{}, model));
+  req.params = mechanics_params(Config{}, model);
+  req.anterior_deg = grid_values(GridRange{-10, 40, 5});
+  req.lateral_deg = grid_values(GridRange{-10, 40, 5});
+  req.fields = true;
+  EXPECT_GT(expect_same(req), 60);
+}
+
+TEST(CudaSweep, AutoPicksTheGpuAndSaysSo) {
+  SKIP_WITHOUT_GPU();
+  auto backend = make_backend("auto");
+  EXPECT_EQ(backend->name(), "cuda");
+  EXPECT_NE(backend->device().find("sm_"), std::string::npos) << backend->device();
+}
+
+}  // namespace
+}  // namespace coxa
