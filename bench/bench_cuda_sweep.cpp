@@ -96,9 +96,9 @@ int main(int argc, char** argv) {
       }
     }, {});
     const double wall = seconds_since(t0);
-    // The kernel alone, on one chunk of all poses, timed with CUDA events (best of 3).
+    // The kernel alone, on one chunk of all poses, timed with CUDA events (best of 3), for
+    // each register/occupancy variant side by side.
     const coxa::SweepTables tables = coxa::build_sweep_tables(model, req.fragment, req.params, req.joint_surface);
-    coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false);
     std::vector<double> buf(poses * coxa::cuda::kPoseDoubles);
     for (std::size_t i = 0; i < poses; ++i) {
       coxa::Pose p;
@@ -106,11 +106,23 @@ int main(int argc, char** argv) {
       p.lateral_deg = req.lateral_deg[i % side];
       coxa::pose_transform(p, buf.data() + i * coxa::cuda::kPoseDoubles, buf.data() + i * coxa::cuda::kPoseDoubles + 9);
     }
-    double kernel_ms = 1e300;
-    for (int rep = 0; rep < 3; ++rep) {
-      dev.launch(buf.data(), poses);
-      dev.wait();
-      kernel_ms = std::min(kernel_ms, dev.kernel_ms());
+    double kernel_ms = 1e300, device_bytes = 0;
+    std::string variants;
+    for (int variant : {1, 4, 5}) {
+      coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, variant);
+      double best = 1e300;
+      for (int rep = 0; rep < 3; ++rep) {
+        dev.launch(buf.data(), poses);
+        dev.wait();
+        best = std::min(best, dev.kernel_ms());
+      }
+      if (variant == coxa::cuda::kDefaultKernelVariant) {
+        kernel_ms = best;
+        device_bytes = static_cast<double>(dev.device_bytes());
+      }
+      char item[96];
+      std::snprintf(item, sizeof item, "%s\"min_blocks_%d_ms\": %.4f", variants.empty() ? "" : ", ", variant, best);
+      variants += item;
     }
     // Candidates per pose from the unmoved weights (the assembly's work).
     double cand = 0;
@@ -124,14 +136,15 @@ int main(int argc, char** argv) {
     cand /= static_cast<double>((poses + std::max<std::size_t>(1, poses / 64) - 1) / std::max<std::size_t>(1, poses / 64));
     const double mean_it = iterations / static_cast<double>(poses);
     const double flops = flops_per_pose(n, cand, mean_it) * static_cast<double>(poses);
-    char row[1024];
+    char row[2048];
     std::snprintf(row, sizeof row,
                   "%s    {\"poses\": %zu, \"ok\": %zu, \"mean_iterations\": %.3f, \"mean_candidates\": %.0f, "
                   "\"end_to_end_s\": %.6f, \"pose_solves_per_s\": %.1f, \"kernel_ms\": %.4f, "
-                  "\"kernel_pose_solves_per_s\": %.1f, \"device_mib\": %.1f, \"fp64_fraction_of_peak\": %.4f}",
+                  "\"kernel_pose_solves_per_s\": %.1f, \"device_mib\": %.1f, \"fp64_fraction_of_peak\": %.4f, "
+                  "\"kernel_variants\": {%s}}",
                   rows.empty() ? "" : ",\n", poses, ok, mean_it, cand, wall,
                   static_cast<double>(poses) / wall, kernel_ms, static_cast<double>(poses) / (kernel_ms * 1e-3),
-                  static_cast<double>(dev.device_bytes()) / (1 << 20), flops / (kernel_ms * 1e-3) / fp64_peak);
+                  device_bytes / (1 << 20), flops / (kernel_ms * 1e-3) / fp64_peak, variants.c_str());
     rows += row;
     std::fprintf(stderr, "%s\n", row);
   }

@@ -16,7 +16,11 @@ namespace {
 
 // One pose per thread: weights and assembly, then the active-set iteration; its bit sets
 // are interleaved across poses (stride = poses) so a warp's reads of them coalesce.
-__global__ void fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
+// kMinBlocks caps the registers (65536 / (128 * kMinBlocks) per thread) to trade spills for
+// occupancy; the benchmark compares the variants (bench/RESULTS.md) and picks the default.
+template <int kMinBlocks>
+__global__ void __launch_bounds__(128, kMinBlocks)
+fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
                                   int count, std::uint32_t* __restrict__ bits,
                                   detail::PoseTotals* __restrict__ totals, float* __restrict__ fields) {
   const int q = blockIdx.x * blockDim.x + threadIdx.x;
@@ -37,6 +41,7 @@ __global__ void fused_pose_kernel(detail::PoseTablesView v, const double* __rest
 
 struct DeviceSweep::Impl {
   int device = 0;
+  int variant = kDefaultKernelVariant;
   detail::PoseTablesView view;  // device pointers
   std::size_t max_poses = 0, count = 0, bytes = 0;
   bool fields = false;
@@ -68,10 +73,11 @@ struct DeviceSweep::Impl {
 };
 
 DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_t max_poses,
-                         bool fields)
+                         bool fields, int kernel_variant)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.device = device;
+  m.variant = kernel_variant;
   m.max_poses = max_poses;
   m.fields = fields;
   COXA_CUDA_CHECK(cudaSetDevice(device));
@@ -138,8 +144,19 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
   constexpr int kThreads = 128;
   const int blocks = static_cast<int>((count + kThreads - 1) / kThreads);
   COXA_CUDA_CHECK(cudaEventRecord(m.start, m.stream));
-  fused_pose_kernel<<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                       m.d_bits, m.d_totals, m.d_fields);
+  switch (m.variant) {
+    case 1:
+      fused_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 5:
+      fused_pose_kernel<5><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+      break;
+    default:
+      fused_pose_kernel<4><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+  }
   COXA_CUDA_CHECK(cudaGetLastError());
   COXA_CUDA_CHECK(cudaEventRecord(m.stop, m.stream));
   COXA_CUDA_CHECK(cudaMemcpyAsync(m.h_totals, m.d_totals, count * sizeof(detail::PoseTotals),

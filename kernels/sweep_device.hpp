@@ -13,12 +13,16 @@ namespace coxa::cuda {
 
 // Doubles per pose in the pose buffer: the rotation (row-major 3x3) then the translation.
 inline constexpr int kPoseDoubles = 12;
+// Kernel variants: the minimum resident blocks of 128 threads per SM the compiler must allow
+// (1: registers unlimited, 4: at most 128 registers, 5: at most 102). See bench/RESULTS.md.
+inline constexpr int kDefaultKernelVariant = 4;
 
 class DeviceSweep {
  public:
   // host: the tables with host pointers; max_poses: the largest chunk; fields: also return
   // every pose's pressure map (max_poses x n floats on the device and in pinned host memory).
-  DeviceSweep(int device, const detail::PoseTablesView& host, std::size_t max_poses, bool fields);
+  DeviceSweep(int device, const detail::PoseTablesView& host, std::size_t max_poses, bool fields,
+              int kernel_variant = kDefaultKernelVariant);
   ~DeviceSweep();
   DeviceSweep(const DeviceSweep&) = delete;
   DeviceSweep& operator=(const DeviceSweep&) = delete;

@@ -84,7 +84,9 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
     const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
     Config config;
     config.dofs.pelvis = trial % 3 == 2 ? PelvisDofs::translation : PelvisDofs::all;
-    config.springs.model = trial % 2 ? SpringModel::normal : SpringModel::kawai;
+    // Normal-only springs on a spherical socket have a free rotation (zero_stiffness_mode), so
+    // they get the translation-only pelvis.
+    config.springs.model = trial % 3 == 2 ? SpringModel::normal : SpringModel::kawai;
     config.load.preset = LoadPreset::custom;
     config.load.multiple_of_body_weight = 2.0 + trial;
     config.load.direction = Eigen::Vector3d(0.5 * comp(rng), 0.3 * comp(rng), -1.0);

@@ -370,13 +370,14 @@ COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const Pos
         scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
       }
     } else {
+      // Dense over each word, in the same order on every GPU thread, so the table reads of a
+      // warp's 32 poses are one broadcast instead of 32 scattered rows.
       for (int wi = 0; wi < words; ++wi) {
-        std::uint32_t c = bits.candidate[wi * bits.stride];
-        while (c) {
-          const int e = wi * 32 + lowest_bit(c);
-          c &= c - 1;
-          scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
-        }
+        const std::uint32_t c = bits.candidate[wi * bits.stride];
+        if (!c) continue;
+        const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
+        for (int e = e0; e < e1; ++e)
+          if ((c >> (e - e0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
       }
     }
     const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
@@ -476,10 +477,11 @@ COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const Pos
   if (status != kPoseOk) return;
   double peak = 0.0, weighted = 0.0, contact = 0.0;
   for (int wi = 0; wi < words; ++wi) {
-    std::uint32_t act = bits.active[wi * bits.stride];
-    while (act) {
-      const int e = wi * 32 + lowest_bit(act);
-      act &= act - 1;
+    const std::uint32_t act = bits.active[wi * bits.stride];
+    if (!act) continue;
+    const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
+    for (int e = e0; e < e1; ++e) {  // dense, as in pass 1
+      if (!((act >> (e - e0)) & 1u)) continue;
       const double we = w ? w[e] : triangle_weight(v, f, e);
       const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, u, vm));
       peak = max_of(peak, pr);
