@@ -75,7 +75,9 @@ struct GridRange {
 struct SweepConfig {
   GridRange anterior_deg{-10.0, 40.0, 5.0};
   GridRange lateral_deg{-10.0, 40.0, 5.0};
-  std::optional<double> lce_deg_max;   // coverage constraint on the optimum
+  // Coverage constraint on the optimum: poses whose LCE exceeds it are not chosen (over-
+  // correction past about 40 deg risks pincer impingement). Unset ("none"): no constraint.
+  std::optional<double> lce_deg_max = 40.0;
   double zone_margin_pct = 10.0;       // low-pressure zone: within this % of the optimum
 };
 

@@ -127,8 +127,8 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
         req, [&](const SweepChunk& c) { writer.write_chunk(c); },
         [&](std::size_t done, std::size_t total) { progress(done, total); });
     res.optimum = find_optimum(writer.optimum_search(config.sweep.lce_deg_max));
-    writer.write_result(res.optimum, res.baseline, res.baseline_coverage,
-                        config.sweep.zone_margin_pct);
+    res.low_pressure_zone = writer.write_result(res.optimum, res.baseline, res.baseline_coverage,
+                                                config.sweep.zone_margin_pct);
     res.backend = backend->name();
     res.device = backend->device();
     write_provenance(file, FileProvenance{to_toml(config), res.backend, res.device, rq.command});
@@ -139,6 +139,8 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   }
   target.commit();
   res.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  res.anterior_deg = anterior;
+  res.lateral_deg = lateral;
   const bool base_ok = res.baseline.status == SolveStatus::ok;
   res.reduction_pct = res.optimum.found && base_ok
                           ? 100.0 * (res.baseline.peak_pressure_mpa - res.optimum.peak_pressure_mpa) /

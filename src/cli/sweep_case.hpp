@@ -5,7 +5,9 @@
 #pragma once
 #include <cstddef>
 #include <functional>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
@@ -36,6 +38,8 @@ struct SweepCaseResult {
   double seconds = 0;
   std::string backend, device;      // what solved it
   double reduction_pct = 0;         // 100 (baseline - optimum) / baseline; NaN if either is missing
+  std::vector<double> anterior_deg, lateral_deg;  // the grid's axes
+  std::vector<std::uint8_t> low_pressure_zone;    // na x nl, anterior-major
 };
 
 // Throws ConfigError / InputError / IoError / BackendUnavailable; a pose that fails is recorded

@@ -136,7 +136,7 @@ OptimumSearch SweepWriter::optimum_search(std::optional<double> lce_deg_max) con
   return q;
 }
 
-void SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& baseline,
+std::vector<std::uint8_t> SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& baseline,
                                const Coverage& cov, double zone_margin_pct) {
   if (written_ != poses())
     throw IoError(fmt::format("sweep writer: {} of {} poses written", written_, poses()));
@@ -171,6 +171,7 @@ void SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& bas
                 : std::vector<std::uint8_t>(poses(), 0);
   file_.write("/sweep/low_pressure_zone", zone, {na, nl}, "1");
   file_.set_attr("/sweep/low_pressure_zone", "margin_pct", zone_margin_pct);
+  return zone;
 }
 
 }  // namespace coxa::cli

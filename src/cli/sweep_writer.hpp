@@ -24,8 +24,9 @@ class SweepWriter {
   // Writes one chunk of the sweep (chunks must arrive in pose order, as run_sweep_cpu gives).
   void write_chunk(const SweepChunk& chunk);
 
-  // After the last chunk: /sweep/optimum, /sweep/baseline, /sweep/low_pressure_zone.
-  void write_result(const SweepOptimum& optimum, const ContactResult& baseline,
+  // After the last chunk: /sweep/optimum, /sweep/baseline, /sweep/low_pressure_zone; returns
+  // the zone (na x nl, anterior-major).
+  std::vector<std::uint8_t> write_result(const SweepOptimum& optimum, const ContactResult& baseline,
                     const Coverage& baseline_coverage, double zone_margin_pct);
 
   std::size_t poses() const { return anterior_.size() * lateral_.size(); }

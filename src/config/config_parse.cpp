@@ -225,7 +225,15 @@ const std::vector<Section>& sections() {
       {"sweep",
        {{"anterior_deg", [](N n, C c, Config& g) { g.sweep.anterior_deg = grid(n, c); }},
         {"lateral_deg", [](N n, C c, Config& g) { g.sweep.lateral_deg = grid(n, c); }},
-        {"lce_deg_max", [](N n, C c, Config& g) { g.sweep.lce_deg_max = number(n, c); }},
+        {"lce_deg_max",
+         [](N n, C c, Config& g) {
+           // "none" lifts the constraint (the default is 40 deg).
+           if (const auto* s = n.as_string(); s && s->get() == "none") {
+             g.sweep.lce_deg_max.reset();
+             return;
+           }
+           g.sweep.lce_deg_max = number(n, c, "a number of degrees in (0, 90) or \"none\"");
+         }},
         {"zone_margin_pct", [](N n, C c, Config& g) { g.sweep.zone_margin_pct = number(n, c); }}}},
       {"solver",
        {{"max_iterations",

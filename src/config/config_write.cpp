@@ -140,7 +140,7 @@ std::string to_toml(const Config& c) {
   s += "\n[sweep]\n";
   line("anterior_deg", grid(c.sweep.anterior_deg));
   line("lateral_deg", grid(c.sweep.lateral_deg));
-  if (c.sweep.lce_deg_max) line("lce_deg_max", format_double(*c.sweep.lce_deg_max));
+  line("lce_deg_max", c.sweep.lce_deg_max ? format_double(*c.sweep.lce_deg_max) : "\"none\"");
   line("zone_margin_pct", format_double(c.sweep.zone_margin_pct));
 
   s += "\n[solver]\n";

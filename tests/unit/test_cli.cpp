@@ -33,15 +33,28 @@ std::string prepare_args(const fs::path& mesh, const fs::path& out) {
   return "prepare --acetabulum " + mesh.string() + " --head-sphere 0,0,0,21 --out " + out.string();
 }
 
-TEST(Cli, DemoRunsAndWritesItsFiles) {
+// The demo runs the seed's study and prints what the seed reports.
+TEST(Cli, DemoRunsTheSeedStudyAndWritesItsFiles) {
   const auto dir = test::scratch_dir("demo");
-  ASSERT_EQ(test::run_coxa("demo --out " + dir.string()), 0);
+  const auto log = dir / "stdout.txt";
+  ASSERT_EQ(test::run_coxa("demo --threads 2 --out " + dir.string(), log.string()), 0);
   EXPECT_TRUE(fs::exists(dir / "model.h5"));
   EXPECT_TRUE(fs::exists(dir / "result.h5"));
+  EXPECT_TRUE(fs::exists(dir / "sweep.h5"));
   const h5::File f = h5::File::open_read(dir / "result.h5");
-  EXPECT_GT(f.read_scalar_f64("/analysis/peak_pressure_mpa"), 0.5);
+  const double pre = f.read_scalar_f64("/analysis/peak_pressure_mpa");
+  EXPECT_GT(pre, 0.5);
   EXPECT_EQ(f.read_i32("/analysis/status").data.at(0), 0);
   EXPECT_TRUE(f.attr_string("/", "config_toml").has_value());
+  // The sweep's baseline is the pre-operative analysis; the optimum lowers the peak.
+  const h5::File s = h5::File::open_read(dir / "sweep.h5");
+  EXPECT_NEAR(*s.attr_double("/sweep/baseline", "peak_pressure_mpa"), pre, 1e-12 * pre);
+  EXPECT_LT(*s.attr_double("/sweep/optimum", "peak_pressure_mpa"), 0.75 * pre);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* line : {"pre-operative", "optimal rotation", "post-op peak", "low-pressure zone",
+                           "LCE", "before", "after"})
+    EXPECT_NE(text.find(line), std::string::npos) << line << " in\n" << text;
 }
 
 TEST(Cli, BadMeshFilesExitThreeAndWriteNothing) {

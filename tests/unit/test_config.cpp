@@ -150,7 +150,7 @@ TEST(Config, DefaultsMatchHeader) {
   EXPECT_FALSE(c.osteotomy.center_mm.has_value());
   expect_same_grid(c.sweep.anterior_deg, {-10, 40, 5}, "anterior");
   expect_same_grid(c.sweep.lateral_deg, {-10, 40, 5}, "lateral");
-  EXPECT_FALSE(c.sweep.lce_deg_max.has_value());
+  EXPECT_EQ(c.sweep.lce_deg_max, 40.0);
   EXPECT_EQ(c.sweep.zone_margin_pct, 10.0);
   EXPECT_EQ(c.solver.max_iterations, 100);
   EXPECT_EQ(c.solver.update, coxa::PruneUpdate::reassemble);
@@ -572,13 +572,22 @@ TEST(Config, ToTomlWritesEveryKeySchemaFirst) {
                                                               "zone_margin_pct = 10.0",
                                                               "max_iterations = 100",
                                                               "update = \"reassemble\"",
-                                                              "zero_mode_ratio = 1e-06"}) {
+                                                              "zero_mode_ratio = 1e-06",
+                                                              "lce_deg_max = 40.0"}) {
     EXPECT_NE(text.find(expected), std::string::npos) << expected << "\n" << text;
   }
   // Unset optionals are omitted, not written as a placeholder.
   EXPECT_EQ(text.find("multiple_of_body_weight"), std::string::npos) << text;
   EXPECT_EQ(text.find("direction"), std::string::npos) << text;
-  EXPECT_EQ(text.find("lce_deg_max"), std::string::npos) << text;
+}
+
+// sweep.lce_deg_max = "none" lifts the default constraint, and survives a round trip.
+TEST(Config, CoverageConstraintCanBeLifted) {
+  const Config c = coxa::load_config({}, {"sweep.lce_deg_max=\"none\""});
+  EXPECT_FALSE(c.sweep.lce_deg_max.has_value());
+  const Config back = coxa::load_config(write_file("lce-none.toml", coxa::to_toml(c)), {});
+  EXPECT_FALSE(back.sweep.lce_deg_max.has_value());
+  EXPECT_THROW(coxa::load_config({}, {"sweep.lce_deg_max=\"some\""}), coxa::ConfigError);
 }
 
 Config round_trip(const Config& c, const std::string& name) {

@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "coxa/backend.hpp"
 #include "coxa/contact_solver.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/error.hpp"
@@ -86,7 +87,8 @@ const PhantomCase& dysplastic_phantom() {
     PhantomCase p;
     p.labels = segment_hip(ct, so);
     p.model = prepare_from_ct(ct, p.labels, s.side, JointSurfaceConfig{});
-    p.file = test::scratch_dir("sweep-phantom") / "model.h5";
+    // One folder per process: ctest runs tests in parallel processes.
+    p.file = test::scratch_dir("sweep-phantom-" + std::to_string(getpid())) / "model.h5";
     h5::File f = h5::File::create(p.file);
     write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
     write_model(f, p.model);
@@ -414,7 +416,7 @@ TEST(Sweep, CliOptimumRespectsTheCoverageLimit) {
   EXPECT_EQ(f.attr_double("/sweep/low_pressure_zone", "margin_pct"), 5.0);
 }
 
-TEST(Sweep, CliRefusesBadGridsAndTheCudaSweep) {
+TEST(Sweep, CliRefusesBadGridsAndAnAbsentCudaBackend) {
   const fs::path dir = test::scratch_dir("sweep-bad");
   const std::string model = cap_model_file().string();
   EXPECT_EQ(test::run_coxa("sweep " + model + " --anterior 10:0:5 --lateral 0:5:5 --out " +
@@ -424,13 +426,37 @@ TEST(Sweep, CliRefusesBadGridsAndTheCudaSweep) {
       test::run_coxa("sweep " + model + " --anterior 0:10:0 --out " + (dir / "b.h5").string()), 2);
   EXPECT_EQ(test::run_coxa("sweep " + model + " --anterior 0:10 --out " + (dir / "c.h5").string()),
             2);
-  EXPECT_EQ(test::run_coxa("sweep " + model +
-                           " --backend cuda --anterior 0:5:5 --lateral 0:5:5 "
-                           "--out " +
-                           (dir / "d.h5").string()),
-            2);
-  for (const char* name : {"a.h5", "b.h5", "c.h5", "d.h5"})
-    EXPECT_FALSE(fs::exists(dir / name)) << name;
+  for (const char* name : {"a.h5", "b.h5", "c.h5"}) EXPECT_FALSE(fs::exists(dir / name)) << name;
+  // --backend cuda: refused with exit 2 and no file without a GPU, done with one.
+  const int cuda = test::run_coxa("sweep " + model + " --backend cuda --anterior 0:5:5 --lateral 0:5:5 --out " +
+                                  (dir / "d.h5").string());
+  EXPECT_EQ(cuda, cuda_backend_available() ? 0 : 2);
+  EXPECT_EQ(fs::exists(dir / "d.h5"), cuda_backend_available());
+}
+
+// The seed's study (its Results): a dysplastic hip, every 5 deg of anterior and lateral
+// rotation, the optimum under the default over-correction limit (LCE <= 40 deg). The
+// literature reports peak reductions of 30-60 % (the seed: 43 %); the optimum's LCE must be
+// corrected into the normal range (25-40 deg) from about 10 deg.
+TEST(Sweep, SeedStudyOnADysplasticPhantom) {
+  const PhantomCase& p = dysplastic_phantom();
+  const fs::path out = test::scratch_dir("sweep-seed-study-" + std::to_string(getpid())) / "sweep.h5";
+  const std::string json = (out.parent_path() / "summary.json").string();
+  ASSERT_EQ(test::run_coxa("sweep " + p.file.string() + " --threads 2 --json --out " + out.string(), json), 0);
+  const h5::File f = h5::File::open_read(out);
+  const double base = *f.attr_double("/sweep/baseline", "peak_pressure_mpa");
+  const double best = *f.attr_double("/sweep/optimum", "peak_pressure_mpa");
+  const double lce = *f.attr_double("/sweep/optimum", "lce_deg");
+  const double reduction = 100.0 * (base - best) / base;
+  std::printf("[ seed study ] baseline %.3f MPa -> optimum %.3f MPa at anterior %g, lateral %g deg "
+              "(LCE %.1f deg): %.1f %% lower\n",
+              base, best, *f.attr_double("/sweep/optimum", "anterior_deg"),
+              *f.attr_double("/sweep/optimum", "lateral_deg"), lce, reduction);
+  EXPECT_EQ(f.read_f64("/sweep/peak_pressure_mpa").data.size(), 121u);  // 11 x 11 poses
+  EXPECT_GE(lce, 25.0);
+  EXPECT_LE(lce, 40.0);
+  EXPECT_GE(reduction, 30.0);
+  EXPECT_LE(reduction, 60.0);
 }
 
 // The slab writers the sweep file uses (float64 and int32 beside the float32 one).
