@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     }
     double kernel_ms = 1e300, device_bytes = 0;
     std::string variants;
-    for (int variant : {1, 4, 5}) {
+    for (int variant : {4, 2, 3}) {
       coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, variant);
       double best = 1e300;
       for (int rep = 0; rep < 3; ++rep) {
@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
         device_bytes = static_cast<double>(dev.device_bytes());
       }
       char item[96];
-      std::snprintf(item, sizeof item, "%s\"min_blocks_%d_ms\": %.4f", variants.empty() ? "" : ", ", variant, best);
+      std::snprintf(item, sizeof item, "%s\"variant_%d_ms\": %.4f", variants.empty() ? "" : ", ", variant, best);
       variants += item;
     }
     // Candidates per pose from the unmoved weights (the assembly's work).

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 
 #include "coxa/backend.hpp"
@@ -25,6 +26,17 @@ namespace {
 // triangles of bit sets, so chunks are made large enough to fill every GPU regardless of the
 // host's chunk (which bounds the memory of the maps when they are asked for).
 constexpr std::size_t kMinDeviceChunk = 1 << 17;
+
+// COXA_CUDA_KERNEL_VARIANT picks a kernel variant (kernels/sweep_device.hpp) for benchmarks
+// and tests; unset, the default chosen by the benchmark.
+int kernel_variant() {
+  const char* env = std::getenv("COXA_CUDA_KERNEL_VARIANT");
+  if (!env || !*env) return cuda::kDefaultKernelVariant;
+  const int v = std::atoi(env);
+  if (v != 1 && v != 2 && v != 4 && v != 5)
+    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 1, 2, 4 or 5", env));
+  return v;
+}
 
 class CudaBackend final : public Backend {
  public:
@@ -73,7 +85,8 @@ void CudaBackend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
   std::vector<std::unique_ptr<cuda::DeviceSweep>> slots[2];
   for (auto& slot : slots)
     for (int g = 0; g < gpus; ++g)
-      slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu), req.fields));
+      slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu),
+                                                         req.fields, kernel_variant()));
   spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU",
                gpus, chunk, 2.0 * static_cast<double>(slots[0][0]->device_bytes()) / (1 << 20));
 

@@ -37,6 +37,91 @@ fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
   totals[q] = t;
 }
 
+
+// The weights-and-assembly pass with the triangle tables staged through shared memory: the
+// block's threads (poses) load a tile of kTile rows together, coalesced, then each runs the
+// shared per-triangle code (detail::group_weights) on the tile, reading it from shared memory
+// through a PoseTablesView that points there. Everything else is the shared per-pose code.
+constexpr int kTile = 64;  // rows per tile: a multiple of 32 (whole bit-set words)
+
+__device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live) {
+  __shared__ double k_tile[kTile * 42];
+  __shared__ double geo[13][kTile];
+  __shared__ std::uint64_t key[kTile];
+  detail::clear_sums(s);
+  const int words = detail::bit_words(v.n);
+  if (live)
+    for (int wi = 0; wi < words; ++wi) bits.candidate[wi * bits.stride] = 0u;
+  const double* src[13] = {v.ox, v.oy, v.oz, v.nx, v.ny, v.nz, v.cx, v.cy, v.cz,
+                           v.area_mm2, v.thickness_mm, v.radial0_mm, v.facing0};
+  for (int t0 = 0; t0 < v.n; t0 += kTile) {
+    const int rows = v.n - t0 < kTile ? v.n - t0 : kTile;
+    __syncthreads();  // the previous tile is consumed
+    for (int i = threadIdx.x; i < rows * 42; i += blockDim.x)
+      k_tile[i] = v.k_hat[static_cast<long long>(t0) * v.k_row_stride + i];
+    for (int i = threadIdx.x; i < 13 * rows; i += blockDim.x) {
+      const int a = i / rows, r = i % rows;
+      geo[a][r] = src[a] ? src[a][t0 + r] : 0.0;
+    }
+    for (int i = threadIdx.x; i < rows; i += blockDim.x) key[i] = v.set_key[t0 + i];
+    __syncthreads();
+    if (!live) continue;
+    // The tile as a view: row e of the model is row e - t0 of the tile.
+    detail::PoseTablesView t = v;
+    t.k_hat = k_tile - static_cast<long long>(t0) * 42;
+    t.k_check = t.k_hat + 21;
+    t.k_row_stride = 42;
+    t.ox = geo[0] - t0, t.oy = geo[1] - t0, t.oz = geo[2] - t0;
+    t.nx = geo[3] - t0, t.ny = geo[4] - t0, t.nz = geo[5] - t0;
+    t.cx = geo[6] - t0, t.cy = geo[7] - t0, t.cz = geo[8] - t0;
+    t.area_mm2 = geo[9] - t0;
+    t.thickness_mm = v.thickness_mm ? geo[10] - t0 : nullptr;
+    t.radial0_mm = geo[11] - t0;
+    t.facing0 = geo[12] - t0;
+    t.set_key = key - t0;
+    const int t1 = t0 + rows;
+    const int m_end = t1 < v.n_moving ? t1 : v.n_moving;
+    if (t0 < m_end)
+      detail::group_weights<true>(t, f.head_moving, t0, m_end, s.k_move, s.c_move, s.first_move, s,
+                                  bits.candidate, bits.stride, nullptr);
+    const int f_begin = t0 > v.n_moving ? t0 : v.n_moving;
+    if (f_begin < t1)
+      detail::group_weights<true>(t, f.head_fixed, f_begin, t1, s.k_fix, s.c_fix, s.first_fix, s,
+                                  bits.candidate, bits.stride, nullptr);
+  }
+  if (live)
+    for (int wi = 0; wi < words; ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
+}
+
+// kMode 0: tiled weights then the iteration (the production variant); 1: weights only (to
+// split the time between the passes in the benchmark; its totals are not answers).
+template <int kMode>
+__global__ void __launch_bounds__(128, 4)
+tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
+                  std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
+                  float* __restrict__ fields) {
+  const int q = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool live = q < count;  // every thread of the block helps load the tiles
+  const double* p = poses + static_cast<long long>(live ? q : 0) * kPoseDoubles;
+  const detail::PoseFrame f = detail::make_pose_frame(v, p, p + 9);
+  const long long words = detail::bit_words(v.n);
+  const detail::PoseBits b{bits + q, bits + words * count + q, bits + 2 * words * count + q, count};
+  detail::PoseSums sums;
+  tiled_pose_weights(v, f, b, sums, live);
+  if (!live) return;
+  detail::PoseTotals t;
+  if (kMode == 0) {
+    detail::pose_iterate(v, f, b, sums, nullptr, t,
+                         fields ? fields + static_cast<long long>(q) * v.n : nullptr);
+  } else {
+    t.status = detail::kPoseOk;
+    t.peak_pressure_mpa = sums.k_move[0] + sums.k_fix[0];
+    t.contact_area_mm2 = sums.area;
+  }
+  totals[q] = t;
+}
+
 }  // namespace
 
 struct DeviceSweep::Impl {
@@ -147,6 +232,14 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
   switch (m.variant) {
     case 1:
       fused_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 2:
+      tiled_pose_kernel<0><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 3:
+      tiled_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
                                                               m.d_bits, m.d_totals, m.d_fields);
       break;
     case 5:

@@ -13,8 +13,10 @@ namespace coxa::cuda {
 
 // Doubles per pose in the pose buffer: the rotation (row-major 3x3) then the translation.
 inline constexpr int kPoseDoubles = 12;
-// Kernel variants: the minimum resident blocks of 128 threads per SM the compiler must allow
-// (1: registers unlimited, 4: at most 128 registers, 5: at most 102). See bench/RESULTS.md.
+// Kernel variants (bench/RESULTS.md compares them): 1, 4, 5: the per-thread kernel with at
+// least that many resident blocks of 128 threads per SM (registers unlimited, <= 128, <= 102);
+// 2: the weights pass staged through shared memory tiles, then the same iteration;
+// 3: the tiled weights pass alone (timing only: its totals are not answers).
 inline constexpr int kDefaultKernelVariant = 4;
 
 class DeviceSweep {

@@ -20,11 +20,17 @@ cmake --build build/gpu -j16 --target coxa coxa_unit_tests coxa_bench_cuda_sweep
 grep -E "registers|stack frame" "$OUT/build.log" | sort -u | head -6
 echo "build: $(( $(date +%s) - t0 )) s"
 cd build/gpu
-./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
+./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
+for variant in 1 2 5; do  # every kernel variant gives the CPU's answers
+  COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
+  echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
+done
 for tool in memcheck racecheck; do
   compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
     --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >"$OUT/sanitizer_$tool.log" 2>&1
-  echo "compute-sanitizer $tool: exit $? ($(grep -c 'ERROR SUMMARY: 0 errors' "$OUT/sanitizer_$tool.log") clean summaries)"
+  COXA_CUDA_KERNEL_VARIANT=2 compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
+    --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >>"$OUT/sanitizer_$tool.log" 2>&1
+  echo "compute-sanitizer $tool: exit $? (variants 4 and 2; $(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_$tool.log") clean summaries)"
   tail -3 "$OUT/sanitizer_$tool.log"
 done
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
