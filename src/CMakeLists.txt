@@ -7,7 +7,8 @@ file(GLOB COXA_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/imaging/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/segmentation/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/osteotomy/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/report/*.cpp)
 if(COXA_WITH_CUDA)
   list(FILTER COXA_CORE_SOURCES EXCLUDE REGEX ".*_stub\\.cpp$")
 endif()

@@ -5,7 +5,7 @@ file(GLOB COXA_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.c
 add_executable(coxa_unit_tests ${COXA_UNIT_TESTS})
 target_include_directories(coxa_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests
                                                    ${HDF5_INCLUDE_DIRS})
-target_link_libraries(coxa_unit_tests PRIVATE coxa_core GTest::gtest_main ${HDF5_C_LIBRARIES})
+target_link_libraries(coxa_unit_tests PRIVATE coxa_core GTest::gtest_main ${HDF5_C_LIBRARIES} ZLIB::ZLIB)
 if(COXA_WITH_CUDA)
   target_link_libraries(coxa_unit_tests PRIVATE coxa_cuda)
 endif()

@@ -14,6 +14,7 @@
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
 #include "coxa/phantom.hpp"
+#include "report/report.hpp"
 
 namespace coxa::cli {
 
@@ -76,6 +77,8 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
         run.load.magnitude_n, to_string(r.status), r.peak_pressure_mpa, r.mean_pressure_mpa,
         r.contact_area_mm2, model_path.string(), result_path.string());
   }
+  const auto report = report::write_report(result_path, dir / "report", {model_path});
+  if (!g.quiet) (g.json ? std::cerr : std::cout) << "  report          " << report.html.string() << "\n";
   return r.status == SolveStatus::ok ? 0 : static_cast<int>(ExitCode::no_answer);
 }
 }  // namespace

@@ -1,0 +1,18 @@
+// The sweep's heat map: peak pressure over lateral (x) x anterior (y) rotation, with axes in
+// deg, a colour bar in MPa whose end values are the grid's finite min and max, the optimum
+// marked (an element id="optimum" with data-anterior-deg / data-lateral-deg) and the
+// low-pressure zone outlined.
+#pragma once
+#include "report/figure.hpp"
+#include "report/report_data.hpp"
+
+namespace coxa::report {
+
+Figure heatmap_figure(const SweepGrid& grid, int width, int height);
+
+// A vertical colour bar at (x, y) of size w x h with its end labels (class colorbar-min /
+// colorbar-max, data-value = the exact end value) and a units caption.
+void add_colorbar(Figure& fig, const ColorScale& scale, double x, double y, double w, double h,
+                  const std::string& caption);
+
+}  // namespace coxa::report

@@ -1,0 +1,20 @@
+// Where report.html places each figure (CSS pixels from the page's top-left corner). The
+// page uses absolute positions so that a screenshot test finds every figure at a known place.
+#pragma once
+
+namespace coxa::report::layout {
+
+struct Box {
+  int x, y, width, height;
+};
+
+inline constexpr int page_width = 1400;
+inline constexpr Box summary{20, 20, 1360, 230};
+inline constexpr Box heatmap{20, 270, 640, 520};
+inline constexpr Box viewer{680, 270, 700, 520};
+inline constexpr Box pressure_before{20, 810, 900, 440};
+inline constexpr Box pressure_optimum{20, 1270, 900, 440};
+inline constexpr Box notes{20, 1730, 1360, 300};
+inline constexpr int page_height = 2050;
+
+}  // namespace coxa::report::layout

@@ -1,0 +1,168 @@
+#include "report/report.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <fstream>
+
+#include "coxa/atomic_path.hpp"
+#include "coxa/error.hpp"
+#include "report/bone_surface.hpp"
+#include "report/heatmap.hpp"
+#include "report/html_page.hpp"
+#include "report/layout.hpp"
+#include "report/paraview.hpp"
+#include "report/png.hpp"
+#include "report/report_data.hpp"
+#include "report/surface_map.hpp"
+
+namespace coxa::report {
+
+namespace {
+
+void write_file(const std::filesystem::path& path, const std::string& bytes) {
+  AtomicPath target(path);
+  {
+    std::ofstream out(target.temp(), std::ios::binary);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw IoError(fmt::format("cannot write {}", path.string()));
+  }
+  target.commit();
+}
+
+// Writes NAME.svg and NAME.png; returns the SVG text.
+std::string write_figure(const Figure& fig, const std::filesystem::path& dir, const std::string& name,
+                         ReportFiles& files) {
+  const std::string svg = to_svg(fig);
+  write_file(dir / (name + ".svg"), svg);
+  write_file(dir / (name + ".png"), encode_png(rasterise(fig)));
+  files.figures.push_back(dir / (name + ".svg"));
+  files.figures.push_back(dir / (name + ".png"));
+  return svg;
+}
+
+ViewerMesh viewer_mesh(const TriangleMesh& m, const std::string& name, const std::string& group,
+                       std::array<float, 3> color, float alpha) {
+  ViewerMesh v;
+  v.name = name;
+  v.group = group;
+  v.color = color;
+  v.alpha = alpha;
+  for (const auto& p : m.vertices)
+    v.positions.insert(v.positions.end(), {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  for (const auto& t : m.triangles)
+    v.indices.insert(v.indices.end(), {static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[1]),
+                                       static_cast<std::uint32_t>(t[2])});
+  return v;
+}
+
+ViewerMesh joint_mesh(const PoseMap& m, const ColorScale& scale, const std::string& name) {
+  ViewerMesh v;
+  v.name = name;
+  v.group = "joint";
+  for (std::size_t e = 0; e < m.triangles.size(); ++e) {
+    const double p = e < m.pressure_mpa.size() ? m.pressure_mpa[e] : std::nan("");
+    const Rgb c = std::isfinite(p) ? scale(p) : Rgb{190, 190, 190};
+    for (const auto& q : m.triangles[e]) {
+      v.indices.push_back(static_cast<std::uint32_t>(v.positions.size() / 3));
+      v.positions.insert(v.positions.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())});
+      v.colors.insert(v.colors.end(), {c.r, c.g, c.b});
+    }
+  }
+  return v;
+}
+
+TriangleMesh moved(const TriangleMesh& m, const Fragment& fragment, const Pose& pose, const std::string& name) {
+  TriangleMesh out = m;
+  out.name = name;
+  const Eigen::Matrix3d r = pose_rotation(pose);
+  const Eigen::Vector3d o = fragment.cut.center_mm;
+  for (auto& p : out.vertices) p = o + r * (p - o) + pose.translation_mm;
+  return out;
+}
+
+}  // namespace
+
+ReportFiles write_report(const std::filesystem::path& result_h5, const std::filesystem::path& out_dir,
+                         const ReportOptions& options) {
+  ReportData d = load_report_data(result_h5, options.labels_from);
+  std::filesystem::create_directories(out_dir);
+  ReportFiles files;
+
+  // One pressure scale for both maps: the lowest and highest triangle pressure of the two.
+  std::vector<const std::vector<double>*> maps{&d.before.pressure_mpa};
+  if (d.optimum) maps.push_back(&d.optimum->pressure_mpa);
+  const ColorScale scale = scale_of(maps);
+  const double extent = view_extent_mm(d);
+
+  PageFigures figs;
+  if (d.sweep)
+    figs.heatmap_svg = write_figure(heatmap_figure(*d.sweep, layout::heatmap.width, layout::heatmap.height),
+                                    out_dir, "heatmap", files);
+  figs.before_svg = write_figure(pressure_map_figure(d, d.before, scale, extent, "pressure-before",
+                                                     layout::pressure_before.width, layout::pressure_before.height),
+                                 out_dir, "pressure_before", files);
+  if (d.optimum)
+    figs.optimum_svg = write_figure(pressure_map_figure(d, *d.optimum, scale, extent, "pressure-optimum",
+                                                        layout::pressure_optimum.width,
+                                                        layout::pressure_optimum.height),
+                                    out_dir, "pressure_optimum", files);
+
+  // Bones: pelvis, fragment (unmoved and at the optimum), femur.
+  std::vector<TriangleMesh> bones;
+  std::vector<ViewerMesh> meshes;
+  double radius = extent;
+  if (d.labels) {
+    const int block = block_for(*d.labels);
+    const Eigen::Matrix4d to_hip = d.model.hip_to_patient.inverse();
+    TriangleMesh pelvis = label_surface(*d.labels, label_pelvis, block, to_hip);
+    pelvis.name = "pelvis";
+    TriangleMesh fragment = label_surface(*d.labels, label_fragment, block, to_hip);
+    fragment.name = "fragment_before";
+    TriangleMesh femur = label_surface(*d.labels, label_femur, block, to_hip);
+    femur.name = "femur";
+    bones = {pelvis, fragment, femur};
+    if (d.optimum) bones.push_back(moved(fragment, d.fragment, d.optimum->pose, "fragment_optimum"));
+    spdlog::info("report: bone surfaces of {} + {} + {} triangles (blocks of {} voxels)", pelvis.triangles.size(),
+                 fragment.triangles.size(), femur.triangles.size(), block);
+    const std::array<float, 3> bone{0.87f, 0.84f, 0.76f}, frag{0.95f, 0.70f, 0.45f}, fem{0.75f, 0.80f, 0.90f};
+    meshes.push_back(viewer_mesh(pelvis, "pelvis", "bones", bone, 1.0f));
+    meshes.push_back(viewer_mesh(fragment, "fragment_before", "fragment", frag, 1.0f));
+    if (d.optimum) meshes.push_back(viewer_mesh(bones.back(), "fragment_optimum", "fragment", frag, 1.0f));
+    meshes.push_back(viewer_mesh(femur, "femur", "femur", fem, 0.35f));
+    // The view shows the hip region: the femoral head's surroundings, not the whole CT.
+    radius = std::max(extent, 2.2 * d.model.head_radius_mm);
+  } else {
+    // No bones: the joint surface and the head sphere.
+    TriangleMesh head;
+    head.name = "femoral_head";
+    const int nu = 32, nv = 16;
+    const double r = d.model.head_radius_mm;
+    for (int i = 0; i <= nv; ++i)
+      for (int j = 0; j < nu; ++j) {
+        const double th = M_PI * i / nv, ph = 2 * M_PI * j / nu;
+        head.vertices.emplace_back(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th));
+      }
+    for (int i = 0; i < nv; ++i)
+      for (int j = 0; j < nu; ++j) {
+        const int a = i * nu + j, b = i * nu + (j + 1) % nu, c = a + nu, e = b + nu;
+        head.triangles.push_back({a, c, b});
+        head.triangles.push_back({b, c, e});
+      }
+    bones.push_back(head);
+    meshes.push_back(viewer_mesh(head, "femur", "femur", {0.75f, 0.80f, 0.90f}, 0.35f));
+  }
+  meshes.push_back(joint_mesh(d.before, scale, "joint_surface_before"));
+  if (d.optimum) meshes.push_back(joint_mesh(*d.optimum, scale, "joint_surface_optimum"));
+
+  files.paraview = write_paraview(d, bones, out_dir);
+  for (const auto& p : files.figures) figs.file_links.push_back(p.filename().string());
+  for (const auto& p : files.paraview) figs.file_links.push_back(p.filename().string());
+  files.html = out_dir / "report.html";
+  write_file(files.html, html_page(d, figs, meshes, radius, scale));
+  files.notes = d.notes;
+  return files;
+}
+
+}  // namespace coxa::report

@@ -1,0 +1,69 @@
+// Everything a report shows, read from a sweep.h5 (coxa sweep) or a result.h5 (coxa analyze):
+// the model, the sweep grid, and the pressure maps before the osteotomy and at the optimum
+// (read from /sweep/pressure_mpa when the sweep stored the fields, else recomputed with the
+// direct solver from the file's own resolved config).
+#pragma once
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "coxa/config.hpp"
+#include "coxa/contact_solver.hpp"
+#include "coxa/coverage.hpp"
+#include "coxa/joint_model.hpp"
+#include "coxa/osteotomy.hpp"
+#include "coxa/volume.hpp"
+
+namespace coxa::report {
+
+// One pose's pressure on the joint surface, drawn on the posed triangles.
+struct PoseMap {
+  std::string title;                        // "before the osteotomy", "at the optimum"
+  Pose pose;
+  std::vector<std::array<Eigen::Vector3d, 3>> triangles;  // posed corners, hip frame, mm
+  std::vector<double> pressure_mpa;         // per triangle; NaN where it left the joint surface
+  std::vector<std::uint8_t> moves;          // per triangle: 1 on the fragment
+  SolveStatus status = SolveStatus::ok;
+  double peak_pressure_mpa = 0, mean_pressure_mpa = 0, contact_area_mm2 = 0;
+  Coverage coverage;                        // NaN where unknown
+  std::string source;                       // "stored in the file" | "recomputed"
+};
+
+struct SweepGrid {
+  std::vector<double> anterior_deg, lateral_deg;  // na, nl
+  std::vector<double> peak_pressure_mpa;          // na x nl, anterior-major; NaN = failed
+  std::vector<std::uint8_t> low_pressure_zone;    // na x nl
+  double zone_margin_pct = 0;
+  bool optimum_found = false;
+  double optimum_anterior_deg = 0, optimum_lateral_deg = 0, optimum_peak_pressure_mpa = 0;
+  std::size_t optimum_index = 0;
+  bool has_fields = false;
+  std::vector<float> fields;                      // na x nl x m when has_fields
+};
+
+struct ReportData {
+  std::filesystem::path source;
+  std::string kind;                 // "sweep" or "analysis"
+  JointModel model;
+  Config config;
+  std::optional<LabelVolume> labels;  // with the fragment relabelled label_fragment
+  Fragment fragment;
+  std::optional<SweepGrid> sweep;
+  PoseMap before;
+  std::optional<PoseMap> optimum;   // sweep: the optimum pose
+  std::vector<std::string> notes;   // what could not be shown, and why
+};
+
+// `labels_from`: another file whose /model/labels to use when the result has none (e.g. the
+// model.h5 a sweep was made from). Throws InputError for a file that is neither a sweep nor
+// an analysis result.
+ReportData load_report_data(const std::filesystem::path& result_h5,
+                            const std::optional<std::filesystem::path>& labels_from = std::nullopt);
+
+// The posed triangle corners of `model` for `pose` (fragment triangles moved rigidly).
+std::vector<std::array<Eigen::Vector3d, 3>> posed_triangles(const JointModel& model,
+                                                            const Fragment& fragment,
+                                                            const Pose& pose);
+
+}  // namespace coxa::report
