@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libhdf5-dev zlib1g-dev libgdcm-dev
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
   libgtest-dev libbenchmark-dev
+  chromium fonts-dejavu-core   # the report's browser test (headless screenshot)
 )
 
 missing=()

@@ -63,8 +63,12 @@ std::string shape_svg(const Shape& s) {
     // Filled without an outline: a hairline of the same colour hides seams between cells.
     out += fmt::format(" stroke=\"{}\" stroke-width=\"0.4\"", hex(*s.fill));
   }
-  if (!s.svg_attributes.empty()) out += " " + s.svg_attributes;
-  return out + "/>\n";
+  if (!s.svg_attributes.empty()) {
+    out += ' ';
+    out += s.svg_attributes;
+  }
+  out += "/>\n";
+  return out;
 }
 
 }  // namespace
@@ -89,10 +93,16 @@ std::string to_svg(const Figure& f) {
                        t.at.y, t.size, t.anchor, t.bold ? " font-weight=\"bold\"" : "");
     if (t.rotate_deg != 0)
       out += fmt::format(" transform=\"rotate({:.1f} {:.1f} {:.1f})\"", t.rotate_deg, t.at.x, t.at.y);
-    if (!t.svg_attributes.empty()) out += " " + t.svg_attributes;
-    out += ">" + xml_escape(t.text) + "</text>\n";
+    if (!t.svg_attributes.empty()) {
+      out += ' ';
+      out += t.svg_attributes;
+    }
+    out += '>';
+    out += xml_escape(t.text);
+    out += "</text>\n";
   }
-  return out + "</svg>\n";
+  out += "</svg>\n";
+  return out;
 }
 
 namespace {

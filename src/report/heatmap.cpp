@@ -111,8 +111,7 @@ Figure heatmap_figure(const SweepGrid& g, int width, int height) {
         g.optimum_anterior_deg, g.optimum_lateral_deg, g.optimum_peak_pressure_mpa);
     fig.shapes.push_back(std::move(s));
     fig.text(px, height - 8,
-             fmt::format("optimum (red dot): anterior {:g} deg, lateral {:g} deg, {:.3f} MPa;  white outline: "
-                         "low-pressure zone (within {:g} % of it)",
+             fmt::format("red dot: optimum ({:g}, {:g} deg, {:.3f} MPa); white: low-pressure zone (+{:g} %)",
                          g.optimum_anterior_deg, g.optimum_lateral_deg, g.optimum_peak_pressure_mpa,
                          g.zone_margin_pct),
              11);

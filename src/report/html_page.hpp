@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "report/bone_surface.hpp"
+#include "report/colormap.hpp"
 #include "report/report_data.hpp"
 
 namespace coxa::report {

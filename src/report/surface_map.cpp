@@ -127,15 +127,16 @@ Figure pressure_map_figure(const ReportData& d, const PoseMap& m, const ColorSca
     }
     fig.end_group();
     fig.text(ox + panel / 2, oy + panel + 18, fmt::format("{} ({})", view.name, view.axes), 12, "middle");
-    fig.text(ox + panel / 2, oy + panel + 34,
-             fmt::format("dark line: acetabular rim; dashed: femoral head (r = {:.1f} mm); grey: out of the joint",
-                         d.model.head_radius_mm),
-             10, "middle");
   }
-  // Scale bar: 10 mm.
-  const double sx = 20, sy = top + panel + 48;
+  // Scale bar (10 mm) and the legend, once under both views.
+  const double sx = 20, sy = top + panel + 34;
   fig.line({sx, sy}, {sx + 10 * s, sy}, kBlack, 2);
   fig.text(sx + 10 * s + 6, sy + 4, "10 mm", 11);
+  fig.text(sx + 10 * s + 60, sy + 4,
+           fmt::format("dark line: acetabular rim;  dashed circle: femoral head (r = {:.1f} mm);  grey: left the "
+                       "joint surface at this pose",
+                       d.model.head_radius_mm),
+           11);
   add_colorbar(fig, scale, width - 110, top, 20, panel, "pressure (MPa)");
   return fig;
 }

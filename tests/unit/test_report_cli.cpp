@@ -113,7 +113,9 @@ TEST(ReportCli, WritesThePageTheFiguresAndTheParaViewFiles) {
   const report::Image png = report::decode_png(read_text(c.report / "heatmap.png"));
   EXPECT_EQ(png.width, report::layout::heatmap.width);
   // Self-contained: no external resource is referenced.
-  const std::string html = read_text(c.report / "report.html");
+  std::string html = read_text(c.report / "report.html");
+  const std::string xmlns = "xmlns=\"http://www.w3.org/2000/svg\"";  // a name, not a resource
+  for (std::size_t at; (at = html.find(xmlns)) != std::string::npos;) html.erase(at, xmlns.size());
   for (const char* bad : {"http://", "https://", "<link", "src=\"", "@import"})
     EXPECT_EQ(html.find(bad), std::string::npos) << bad;
   EXPECT_NE(html.find("id=\"mesh-data\""), std::string::npos);
