@@ -132,7 +132,10 @@ std::string html_page(const ReportData& d, const PageFigures& figs, const std::v
                : figs.heatmap_svg) +
           "</div>\n";
   html += "<div class=\"box\" id=\"box-viewer\" style=\"" + box_style(layout::viewer) + "\">\n";
-  html += "<b>3-D view</b>: pelvis, acetabular fragment, femur, and the joint surface coloured by pressure (same scale as below).<br>\n"
+  html += std::string(d.labels ? "<b>3-D view</b>: pelvis, acetabular fragment (orange), femur, and the joint surface coloured by "
+                                  "pressure (same scale as below).<br>\n"
+                                : "<b>3-D view</b>: the joint surface coloured by pressure and the femoral head sphere (the file "
+                                  "has no bone segmentation).<br>\n") +
           "<div id=\"viewer-controls\"><label><input type=\"radio\" name=\"stage\" value=\"before\"" +
           std::string(o ? "" : " checked") + "> before</label> ";
   if (o) html += "<label><input type=\"radio\" name=\"stage\" value=\"optimum\" checked> at the optimum</label> ";

@@ -126,11 +126,11 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
     if (d.optimum) bones.push_back(moved(fragment, d.fragment, d.optimum->pose, "fragment_optimum"));
     spdlog::info("report: bone surfaces of {} + {} + {} triangles (blocks of {} voxels)", pelvis.triangles.size(),
                  fragment.triangles.size(), femur.triangles.size(), block);
-    const std::array<float, 3> bone{0.87f, 0.84f, 0.76f}, frag{0.95f, 0.70f, 0.45f}, fem{0.75f, 0.80f, 0.90f};
+    const std::array<float, 3> bone{0.87f, 0.84f, 0.76f}, frag{0.95f, 0.70f, 0.45f}, fem{0.55f, 0.62f, 0.80f};
     meshes.push_back(viewer_mesh(pelvis, "pelvis", "bones", bone, 1.0f));
     meshes.push_back(viewer_mesh(fragment, "fragment_before", "fragment", frag, 1.0f));
     if (d.optimum) meshes.push_back(viewer_mesh(bones.back(), "fragment_optimum", "fragment", frag, 1.0f));
-    meshes.push_back(viewer_mesh(femur, "femur", "femur", fem, 0.35f));
+    meshes.push_back(viewer_mesh(femur, "femur", "femur", fem, 0.3f));
     // The view shows the hip region: the femoral head's surroundings, not the whole CT.
     radius = std::max(extent, 2.2 * d.model.head_radius_mm);
   } else {
@@ -151,7 +151,7 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
         head.triangles.push_back({b, c, e});
       }
     bones.push_back(head);
-    meshes.push_back(viewer_mesh(head, "femur", "femur", {0.75f, 0.80f, 0.90f}, 0.35f));
+    meshes.push_back(viewer_mesh(head, "femur", "femur", {0.55f, 0.62f, 0.80f}, 0.3f));
   }
   meshes.push_back(joint_mesh(d.before, scale, "joint_surface_before"));
   if (d.optimum) meshes.push_back(joint_mesh(*d.optimum, scale, "joint_surface_optimum"));

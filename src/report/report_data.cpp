@@ -129,7 +129,14 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
         "no bone surfaces: the file holds no segmentation (/model/labels); a model made from "
         "meshes has none, and for a sweep pass the model.h5 it was made from with --model");
   const Cut cut = cut_from_config(d.config.osteotomy, d.model);
-  d.fragment = cut_fragment(d.model, d.labels ? &*d.labels : nullptr, cut);
+  try {
+    d.fragment = cut_fragment(d.model, d.labels ? &*d.labels : nullptr, cut);
+  } catch (const InputError& e) {
+    // A sweep cannot exist without its fragment; a single unmoved pose needs none.
+    if (is_sweep) throw;
+    d.fragment = Fragment{cut, std::vector<std::uint8_t>(d.model.surface.size(), 0), 0};
+    d.notes.push_back(fmt::format("no osteotomy fragment: {}", e.what()));
+  }
   const Coverage pre = d.model.coverage.value_or(nan_coverage());
 
   if (is_sweep) {

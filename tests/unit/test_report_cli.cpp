@@ -237,7 +237,7 @@ TEST(ReportBrowser, HeadlessChromiumShowsTheHeatMapAndBothPressureMaps) {
   const fs::path shot = c.dir / "screenshot.png", dom = c.dir / "dom.html", profile = c.dir / "chromium-profile";
   const std::string common = "timeout 180 " + browser +
                              " --headless --disable-gpu --no-sandbox --hide-scrollbars --force-device-scale-factor=1"
-                             " --no-first-run --disable-extensions --user-data-dir=" + profile.string() + " ";
+                             " --enable-unsafe-swiftshader --no-first-run --disable-extensions --user-data-dir=" + profile.string() + " ";
   const std::string url = "file://" + fs::absolute(c.report / "report.html").string();
   ASSERT_EQ(std::system((common + "--screenshot=" + shot.string() + " --window-size=1400,3000 " + url +
                          " >" + (c.dir / "chromium.log").string() + " 2>&1").c_str()), 0)
@@ -264,6 +264,55 @@ TEST(ReportBrowser, HeadlessChromiumShowsTheHeatMapAndBothPressureMaps) {
   }
   // And the page above them is not empty either (the summary).
   EXPECT_GT(box_stats(img, L::summary).second, 0.01);
+}
+
+}  // namespace
+}  // namespace coxa
+
+namespace coxa {
+namespace {
+
+// ParaView itself reads the XDMF files (where pvbatch with its Python module is installed;
+// Debian: paraview + python3-paraview). CI does not install ParaView: skipped there.
+TEST(ReportParaView, PvbatchReadsTheSurfacesAndThePoseSeries) {
+  if (!fs::exists("/usr/bin/pvbatch") ||
+      std::system("pvbatch --version >/dev/null 2>&1 && python3 -c 'import sys' >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "pvbatch (ParaView) is not installed";
+  const Case& c = report_case();
+  ASSERT_TRUE(c.ok);
+  const fs::path script = c.dir / "pv.py", log = c.dir / "pv.log";
+  {
+    std::ofstream s(script);
+    s << "from paraview.simple import *\n"
+         "r = Xdmf3ReaderS(FileName=['" << (c.report / "surfaces.xdmf").string() << "'])\n"
+         "m = MergeBlocks(Input=r); m.UpdatePipeline()\n"
+         "print('SURFACE_CELLS', m.GetDataInformation().GetNumberOfCells())\n"
+         "print('PRESSURE_MAX', r.CellData['pressure_mpa'].GetRange()[1])\n"
+         "t = Xdmf3ReaderS(FileName=['" << (c.report_fields / "sweep_poses.xdmf").string() << "'])\n"
+         "print('TIMES', len(t.TimestepValues))\n"
+         "t.UpdatePipeline(5.0)\n"
+         "print('POSE5_MAX', t.CellData['pressure_mpa'].GetRange()[1])\n";
+  }
+  const int rc = std::system(("timeout 300 pvbatch " + script.string() + " >" + log.string() + " 2>&1").c_str());
+  const std::string out = read_text(log);
+  if (out.find("No module named 'paraview'") != std::string::npos)
+    GTEST_SKIP() << "pvbatch has no Python module (Debian: python3-paraview)";
+  ASSERT_EQ(rc, 0) << out;
+  auto value = [&](const std::string& key) {
+    const std::size_t at = out.find(key + " ");
+    return at == std::string::npos ? std::nan("") : std::stod(out.substr(at + key.size() + 1));
+  };
+  const h5::File s = h5::File::open_read(c.report / "surfaces.h5");
+  double cells = 0;
+  for (const char* g : {"/bones/pelvis", "/bones/fragment_before", "/bones/femur", "/bones/fragment_optimum",
+                        "/joint_surface/before", "/joint_surface/optimum"})
+    cells += static_cast<double>(s.read_i32(std::string(g) + "/triangles").dims.at(0));
+  EXPECT_EQ(value("SURFACE_CELLS"), cells) << out;
+  EXPECT_NEAR(value("PRESSURE_MAX"), *h5::File::open_read(c.sweep).attr_double("/sweep/baseline", "peak_pressure_mpa"), 1e-9)
+      << out;
+  EXPECT_EQ(value("TIMES"), 6.0) << out;
+  const auto peak = h5::File::open_read(c.sweep_fields).read_f64("/sweep/peak_pressure_mpa").data;
+  EXPECT_NEAR(value("POSE5_MAX"), peak.at(5), 1e-5 * peak.at(5)) << out;
 }
 
 }  // namespace
