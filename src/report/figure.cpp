@@ -1,5 +1,7 @@
 #include "report/figure.hpp"
 
+#include "report/pixel_font.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -161,6 +163,34 @@ void stroke_segment(Image& img, Point2 a, Point2 b, double width, const Rgb& c) 
               c);
 }
 
+// Text in the pixel font, black; rotation 0 or -90 deg (reading upward) like the SVG.
+void draw_text(Image& img, const Text& t) {
+  std::string s;
+  for (char c : t.text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x80) s += c;
+    else if ((u & 0xC0) == 0xC0) s += ' ';  // a non-ASCII character (UTF-8 lead byte): a space
+  }
+  const int scale = std::max(1, static_cast<int>(std::lround(t.size / 7.0)));
+  const double advance = 4.0 * scale, width = static_cast<double>(s.size()) * advance - scale;
+  const double start = t.anchor == "middle" ? -width / 2 : t.anchor == "end" ? -width : 0.0;
+  const bool up = std::abs(t.rotate_deg + 90) < 1e-9;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto g = glyph(s[i]);
+    for (int r = 0; r < 5; ++r)
+      for (int k = 0; k < 3; ++k) {
+        if (!(g[static_cast<std::size_t>(r)] & (4 >> k))) continue;
+        const double along = start + static_cast<double>(i) * advance + k * scale;
+        const double across = (r - 5) * scale;  // rows above the baseline
+        const double x = up ? t.at.x + across : t.at.x + along;
+        const double y = up ? t.at.y - along - scale : t.at.y + across;
+        for (int a = 0; a < scale; ++a)
+          for (int b = 0; b < scale; ++b)
+            put(img, static_cast<int>(std::lround(x)) + a, static_cast<int>(std::lround(y)) + b, Rgb{0, 0, 0});
+      }
+  }
+}
+
 }  // namespace
 
 Image rasterise(const Figure& f) {
@@ -180,6 +210,7 @@ Image rasterise(const Figure& f) {
       }
     }
   }
+  for (const Text& t : f.texts) draw_text(img, t);
   return img;
 }
 

@@ -1,6 +1,6 @@
 // A figure as a list of 2-D primitives in pixel coordinates (y down), written either as SVG
-// (vector, with text) or rasterised to a PNG image (shapes only: the raster writer has no
-// fonts, so text is left to the SVG and the HTML page).
+// (vector, with text) or rasterised to a PNG image (text in coxa's own 3 x 5 pixel font,
+// upper case; characters outside it are left blank).
 #pragma once
 #include <optional>
 #include <string>

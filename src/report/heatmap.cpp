@@ -110,7 +110,7 @@ Figure heatmap_figure(const SweepGrid& g, int width, int height) {
         "data-peak-pressure-mpa=\"{:.17g}\"",
         g.optimum_anterior_deg, g.optimum_lateral_deg, g.optimum_peak_pressure_mpa);
     fig.shapes.push_back(std::move(s));
-    fig.text(px, height - 8,
+    fig.text(10, height - 8,
              fmt::format("red dot: optimum ({:g}, {:g} deg, {:.3f} MPa); white: low-pressure zone (+{:g} %)",
                          g.optimum_anterior_deg, g.optimum_lateral_deg, g.optimum_peak_pressure_mpa,
                          g.zone_margin_pct),

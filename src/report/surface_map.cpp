@@ -133,8 +133,7 @@ Figure pressure_map_figure(const ReportData& d, const PoseMap& m, const ColorSca
   fig.line({sx, sy}, {sx + 10 * s, sy}, kBlack, 2);
   fig.text(sx + 10 * s + 6, sy + 4, "10 mm", 11);
   fig.text(sx + 10 * s + 60, sy + 4,
-           fmt::format("dark line: acetabular rim;  dashed circle: femoral head (r = {:.1f} mm);  grey: left the "
-                       "joint surface at this pose",
+           fmt::format("dark line: acetabular rim; dashed: femoral head (r = {:.1f} mm); grey: out of the joint",
                        d.model.head_radius_mm),
            11);
   add_colorbar(fig, scale, width - 110, top, 20, panel, "pressure (MPa)");
