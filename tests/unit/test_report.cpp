@@ -14,6 +14,7 @@
 #include "report/figure.hpp"
 #include "report/heatmap.hpp"
 #include "report/html_page.hpp"
+#include "report/pixel_font.hpp"
 #include "report/png.hpp"
 
 namespace coxa::report {
@@ -253,6 +254,30 @@ TEST(ReportBones, LabelSurfaceIsClosedAndInTheHipFrame) {
     vol += m.vertices[static_cast<std::size_t>(t[0])].dot(
                m.vertices[static_cast<std::size_t>(t[1])].cross(m.vertices[static_cast<std::size_t>(t[2])])) / 6;
   EXPECT_NEAR(vol, 4 * 4 * 8, 1e-9);
+}
+
+}  // namespace
+}  // namespace coxa::report
+
+namespace coxa::report {
+namespace {
+
+TEST(ReportFont, RasterTextInksItsGlyphsUprightAndRotated) {
+  std::size_t bits = 0;
+  for (char c : std::string("10 mpa"))
+    for (std::uint8_t row : glyph(c)) bits += static_cast<std::size_t>(__builtin_popcount(row));
+  EXPECT_GT(bits, 20u);
+  EXPECT_EQ(glyph('a'), glyph('A'));
+  EXPECT_EQ(glyph('~'), (std::array<std::uint8_t, 5>{}));
+  for (double rotate : {0.0, -90.0}) {
+    Figure f;
+    f.width = f.height = 120;
+    f.text(60, 60, "10 mpa", 14, "middle", rotate);  // 14 px: 2 x 2 pixels a font dot
+    const Image img = rasterise(f);
+    std::size_t black = 0;
+    for (std::size_t i = 0; i < img.pixels.size(); i += 3) black += img.pixels[i] == 0;
+    EXPECT_EQ(black, bits * 4) << rotate;
+  }
 }
 
 }  // namespace
