@@ -3,11 +3,10 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
 
 #include "coxa/atomic_path.hpp"
-#include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
+#include "report/output_file.hpp"
 
 namespace coxa::report {
 
@@ -70,16 +69,6 @@ std::string grid_xml(const GridEntry& g, const std::string& h5name, const std::s
   return x + indent + "</Grid>\n";
 }
 
-void write_text_atomic(const std::filesystem::path& path, const std::string& text) {
-  AtomicPath target(path);
-  {
-    std::ofstream out(target.temp(), std::ios::binary);
-    out << text;
-    if (!out) throw IoError(fmt::format("cannot write {}", path.string()));
-  }
-  target.commit();
-}
-
 }  // namespace
 
 std::vector<std::filesystem::path> write_paraview(const ReportData& d,
@@ -134,7 +123,7 @@ std::vector<std::filesystem::path> write_paraview(const ReportData& d,
       "    <Grid Name=\"coxa\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
   for (const auto& g : grids) x += grid_xml(g, h5name, "      ");
   x += "    </Grid>\n  </Domain>\n</Xdmf>\n";
-  write_text_atomic(dir / "surfaces.xdmf", x);
+  write_file_atomic(dir / "surfaces.xdmf", x);
   written.push_back(dir / "surfaces.xdmf");
   if (!poses.empty()) {
     std::string t =
@@ -143,7 +132,7 @@ std::vector<std::filesystem::path> write_paraview(const ReportData& d,
         "    <Grid Name=\"sweep_poses\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (std::size_t i = 0; i < poses.size(); ++i) t += grid_xml(poses[i], h5name, "      ", pose_times[i]);
     t += "    </Grid>\n  </Domain>\n</Xdmf>\n";
-    write_text_atomic(dir / "sweep_poses.xdmf", t);
+    write_file_atomic(dir / "sweep_poses.xdmf", t);
     written.push_back(dir / "sweep_poses.xdmf");
   }
   return written;

@@ -4,14 +4,12 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <fstream>
 
-#include "coxa/atomic_path.hpp"
-#include "coxa/error.hpp"
 #include "report/bone_surface.hpp"
 #include "report/heatmap.hpp"
 #include "report/html_page.hpp"
 #include "report/layout.hpp"
+#include "report/output_file.hpp"
 #include "report/paraview.hpp"
 #include "report/png.hpp"
 #include "report/report_data.hpp"
@@ -21,22 +19,12 @@ namespace coxa::report {
 
 namespace {
 
-void write_file(const std::filesystem::path& path, const std::string& bytes) {
-  AtomicPath target(path);
-  {
-    std::ofstream out(target.temp(), std::ios::binary);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!out) throw IoError(fmt::format("cannot write {}", path.string()));
-  }
-  target.commit();
-}
-
 // Writes NAME.svg and NAME.png; returns the SVG text.
 std::string write_figure(const Figure& fig, const std::filesystem::path& dir, const std::string& name,
                          ReportFiles& files) {
   const std::string svg = to_svg(fig);
-  write_file(dir / (name + ".svg"), svg);
-  write_file(dir / (name + ".png"), encode_png(rasterise(fig)));
+  write_file_atomic(dir / (name + ".svg"), svg);
+  write_file_atomic(dir / (name + ".png"), encode_png(rasterise(fig)));
   files.figures.push_back(dir / (name + ".svg"));
   files.figures.push_back(dir / (name + ".png"));
   return svg;
@@ -160,7 +148,7 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
   for (const auto& p : files.figures) figs.file_links.push_back(p.filename().string());
   for (const auto& p : files.paraview) figs.file_links.push_back(p.filename().string());
   files.html = out_dir / "report.html";
-  write_file(files.html, html_page(d, figs, meshes, radius, scale));
+  write_file_atomic(files.html, html_page(d, figs, meshes, radius, scale));
   files.notes = d.notes;
   return files;
 }
