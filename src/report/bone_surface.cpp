@@ -72,7 +72,7 @@ TriangleMesh label_surface(const LabelVolume& labels, std::uint8_t label, int bl
   for (const auto& t : mesh.triangles)
     for (int a = 0; a < 3; ++a) nbr[static_cast<std::size_t>(t[a])].push_back(t[(a + 1) % 3]);
   for (int pass = 0; pass < smoothing_passes; ++pass) {
-    const double lambda = pass % 2 == 0 ? 0.6 : -0.3;  // Taubin: smooth without shrinking much
+    const double lambda = pass % 2 == 0 ? 0.6 : -0.63;  // Taubin: smooth without shrinking
     std::vector<Eigen::Vector3d> next = mesh.vertices;
     for (std::size_t vi = 0; vi < nbr.size(); ++vi) {
       if (nbr[vi].empty()) continue;

@@ -20,7 +20,7 @@ struct TriangleMesh {
 // The surface of the voxels labelled `label` (a block counts as inside when at least a quarter
 // of its voxels carry the label). `patient_to_hip` maps LPS mm to hip-frame mm.
 TriangleMesh label_surface(const LabelVolume& labels, std::uint8_t label, int block,
-                           const Eigen::Matrix4d& patient_to_hip, int smoothing_passes = 4);
+                           const Eigen::Matrix4d& patient_to_hip, int smoothing_passes = 16);
 
 // The block size that keeps a volume's surfaces modest: the longest axis in about
 // `target_cells` blocks.

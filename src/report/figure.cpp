@@ -53,7 +53,7 @@ namespace {
 
 std::string shape_svg(const Shape& s) {
   std::string pts;
-  for (const Point2& p : s.points) pts += fmt::format("{:.2f},{:.2f} ", p.x, p.y);
+  for (const Point2& p : s.points) pts += fmt::format("{:.1f},{:.1f} ", p.x, p.y);
   if (!pts.empty()) pts.pop_back();
   std::string out = fmt::format("<{} points=\"{}\"", s.closed ? "polygon" : "polyline", pts);
   out += fmt::format(" fill=\"{}\"", s.fill && s.closed ? hex(*s.fill) : "none");

@@ -152,12 +152,17 @@ std::string html_page(const ReportData& d, const PageFigures& figs, const std::v
           (figs.optimum_svg.empty() ? "<p class=\"missing\">No optimum: a single-pose result has no sweep.</p>\n"
                                     : figs.optimum_svg) +
           "</div>\n";
+  if (!figs.fragment_png.empty())
+    html += "<div class=\"box\" id=\"box-fragment\" style=\"" + box_style(layout::fragment) +
+            "\">\n<img id=\"fragment-figure\" alt=\"the acetabular fragment before and at the optimum, anterior view\" "
+            "src=\"data:image/png;base64," +
+            base64(figs.fragment_png.data(), figs.fragment_png.size()) + "\">\n</div>\n";
   std::string notes = "<h2 style=\"font-size:15px\">Notes</h2>\n<ul>\n";
   notes += fmt::format(
-      "<li>Colour scales: the heat map's colour bar spans the grid's lowest to highest peak pressure; both "
-      "pressure maps share one scale from {:.3f} to {:.3f} MPa, the lowest and highest triangle pressure of the "
-      "two maps (inactive triangles carry 0 MPa).</li>\n",
-      scale.min, scale.max);
+      "<li>Colour scales: {}the pressure map{} from {:.3f} to {:.3f} MPa, the lowest and highest triangle "
+      "pressure{} (inactive triangles carry 0 MPa).</li>\n",
+      d.sweep ? "the heat map's colour bar spans the grid's lowest to highest peak pressure; " : "",
+      o ? "s share one scale" : " spans", scale.min, scale.max, o ? " of the two maps" : "");
   notes += "<li>Pressure before: " + xml_escape(b.source) + (o ? "; at the optimum: " + xml_escape(o->source) : "") + ".</li>\n";
   notes += "<li>Hip frame: x lateral, y anterior, z superior, origin at the femoral head centre (mm); a left hip is mirrored to the right-hip convention.</li>\n";
   for (const std::string& n : d.notes) notes += "<li>" + xml_escape(n) + "</li>\n";

@@ -25,6 +25,7 @@ struct ViewerMesh {
 struct PageFigures {
   std::string heatmap_svg;                   // empty for a single-pose report
   std::string before_svg, optimum_svg;       // optimum empty for a single-pose report
+  std::string fragment_png;                  // PNG bytes of the fragment figure (empty: none)
   std::vector<std::string> file_links;       // the figure files beside the page
 };
 

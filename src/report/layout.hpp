@@ -14,6 +14,7 @@ inline constexpr Box heatmap{20, 270, 640, 520};
 inline constexpr Box viewer{680, 270, 700, 520};
 inline constexpr Box pressure_before{20, 810, 900, 440};
 inline constexpr Box pressure_optimum{20, 1270, 900, 440};
+inline constexpr Box fragment{940, 810, 440, 900};
 inline constexpr Box notes{20, 1730, 1360, 300};
 inline constexpr int page_height = 2050;
 

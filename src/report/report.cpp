@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "report/bone_surface.hpp"
+#include "report/fragment_view.hpp"
 #include "report/heatmap.hpp"
 #include "report/html_page.hpp"
 #include "report/layout.hpp"
@@ -119,6 +120,12 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
     meshes.push_back(viewer_mesh(fragment, "fragment_before", "fragment", frag, 1.0f));
     if (d.optimum) meshes.push_back(viewer_mesh(bones.back(), "fragment_optimum", "fragment", frag, 1.0f));
     meshes.push_back(viewer_mesh(femur, "femur", "femur", fem, 0.3f));
+    if (d.optimum) {
+      const Figure frag = fragment_figure(d, {&bones[0], &bones[1], &bones[2]}, {&bones[0], &bones[3], &bones[2]},
+                                          layout::fragment.width, layout::fragment.height);
+      write_figure(frag, out_dir, "fragment", files);
+      figs.fragment_png = encode_png(rasterise(frag));
+    }
     // The view shows the hip region: the femoral head's surroundings, not the whole CT.
     radius = std::max(extent, 2.2 * d.model.head_radius_mm);
   } else {

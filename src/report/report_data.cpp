@@ -170,9 +170,14 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
 
     d.before = make_map(d, "before the osteotomy", Pose{});
     recompute(d, d.before);
+    // The unmoved pose's coverage by the sweep's own measure (so before and after compare),
+    // else the model's pre-operative coverage.
     d.before.coverage = pre;
-    if (std::isnan(d.before.coverage.lce_deg))
-      d.before.coverage.lce_deg = f.attr_double("/sweep/baseline", "lce_deg").value_or(kNaN);
+    for (auto [name, field] : {std::pair{"lce_deg", &Coverage::lce_deg}, std::pair{"ace_deg", &Coverage::ace_deg},
+                               std::pair{"head_coverage_pct", &Coverage::head_coverage_pct}}) {
+      const double v = f.attr_double("/sweep/baseline", name).value_or(kNaN);
+      if (std::isfinite(v)) d.before.coverage.*field = v;
+    }
     if (g.optimum_found) {
       Pose p;
       p.anterior_deg = g.optimum_anterior_deg;

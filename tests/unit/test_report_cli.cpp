@@ -106,6 +106,9 @@ TEST(ReportCli, WritesThePageTheFiguresAndTheParaViewFiles) {
                         "pressure_optimum.svg", "pressure_optimum.png", "surfaces.h5", "surfaces.xdmf"})
     EXPECT_TRUE(fs::exists(c.report / f)) << f;
   EXPECT_FALSE(fs::exists(c.report / "sweep_poses.xdmf"));  // no fields stored
+  EXPECT_TRUE(fs::exists(c.report / "fragment.svg"));        // bones from --model
+  EXPECT_TRUE(fs::exists(c.report / "fragment.png"));
+  EXPECT_FALSE(fs::exists(c.report_fields / "fragment.svg"));  // no labels: no bones
   EXPECT_TRUE(fs::exists(c.report_fields / "sweep_poses.xdmf"));
   for (const auto& e : fs::directory_iterator(c.report))
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
@@ -116,8 +119,9 @@ TEST(ReportCli, WritesThePageTheFiguresAndTheParaViewFiles) {
   std::string html = read_text(c.report / "report.html");
   const std::string xmlns = "xmlns=\"http://www.w3.org/2000/svg\"";  // a name, not a resource
   for (std::size_t at; (at = html.find(xmlns)) != std::string::npos;) html.erase(at, xmlns.size());
-  for (const char* bad : {"http://", "https://", "<link", "src=\"", "@import"})
+  for (const char* bad : {"http://", "https://", "<link", "@import"})
     EXPECT_EQ(html.find(bad), std::string::npos) << bad;
+  EXPECT_FALSE(std::regex_search(html, std::regex("src=\"(?!data:)")));  // inline data only
   EXPECT_NE(html.find("id=\"mesh-data\""), std::string::npos);
   EXPECT_NE(html.find("\"name\": \"pelvis\""), std::string::npos);  // bones from --model
   EXPECT_NE(html.find("\"name\": \"fragment_optimum\""), std::string::npos);
