@@ -51,6 +51,16 @@ std::string mesh_json(const std::vector<ViewerMesh>& meshes, double radius_mm) {
   return j + "]}";
 }
 
+// The figure's text as HTML over its raster image (upright, left-anchored text only).
+std::string fragment_captions(const std::vector<Text>& texts) {
+  std::string out;
+  for (const Text& t : texts)
+    out += fmt::format(
+        "<div style=\"position:absolute;left:{:.0f}px;top:{:.0f}px;font-size:{:.0f}px;white-space:nowrap;{}\">{}</div>\n",
+        t.at.x, t.at.y - t.size, t.size, t.bold ? "font-weight:bold;" : "", xml_escape(t.text));
+  return out;
+}
+
 }  // namespace
 
 std::string html_page(const ReportData& d, const PageFigures& figs, const std::vector<ViewerMesh>& meshes,
@@ -156,7 +166,8 @@ std::string html_page(const ReportData& d, const PageFigures& figs, const std::v
     html += "<div class=\"box\" id=\"box-fragment\" style=\"" + box_style(layout::fragment) +
             "\">\n<img id=\"fragment-figure\" alt=\"the acetabular fragment before and at the optimum, anterior view\" "
             "src=\"data:image/png;base64," +
-            base64(figs.fragment_png.data(), figs.fragment_png.size()) + "\">\n</div>\n";
+            base64(figs.fragment_png.data(), figs.fragment_png.size()) + "\" style=\"position:absolute;left:0;top:0\">\n" +
+            fragment_captions(figs.fragment_texts) + "</div>\n";
   std::string notes = "<h2 style=\"font-size:15px\">Notes</h2>\n<ul>\n";
   notes += fmt::format(
       "<li>Colour scales: {}the pressure map{} from {:.3f} to {:.3f} MPa, the lowest and highest triangle "

@@ -6,6 +6,7 @@
 
 #include "report/bone_surface.hpp"
 #include "report/colormap.hpp"
+#include "report/figure.hpp"
 #include "report/report_data.hpp"
 
 namespace coxa::report {
@@ -25,7 +26,8 @@ struct ViewerMesh {
 struct PageFigures {
   std::string heatmap_svg;                   // empty for a single-pose report
   std::string before_svg, optimum_svg;       // optimum empty for a single-pose report
-  std::string fragment_png;                  // PNG bytes of the fragment figure (empty: none)
+  std::string fragment_png;                  // PNG bytes of the fragment figure without its text
+  std::vector<Text> fragment_texts;          // ...whose text the page sets over it in HTML
   std::vector<std::string> file_links;       // the figure files beside the page
 };
 

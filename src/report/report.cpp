@@ -46,14 +46,18 @@ ViewerMesh viewer_mesh(const TriangleMesh& m, const std::string& name, const std
   return v;
 }
 
-ViewerMesh joint_mesh(const PoseMap& m, const ColorScale& scale, const std::string& name) {
+// The joint surface for the 3-D view, moved `inset_mm` toward the femoral head centre (the
+// origin) so the coarse bone surface, which lies on it, does not hide it.
+ViewerMesh joint_mesh(const PoseMap& m, const ColorScale& scale, const std::string& name, double inset_mm) {
   ViewerMesh v;
   v.name = name;
   v.group = "joint";
   for (std::size_t e = 0; e < m.triangles.size(); ++e) {
     const double p = e < m.pressure_mpa.size() ? m.pressure_mpa[e] : std::nan("");
     const Rgb c = std::isfinite(p) ? scale(p) : Rgb{190, 190, 190};
-    for (const auto& q : m.triangles[e]) {
+    for (const Eigen::Vector3d& p : m.triangles[e]) {
+      const double r = p.norm();
+      const Eigen::Vector3d q = r > inset_mm ? Eigen::Vector3d(p * ((r - inset_mm) / r)) : p;
       v.indices.push_back(static_cast<std::uint32_t>(v.positions.size() / 3));
       v.positions.insert(v.positions.end(), {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())});
       v.colors.insert(v.colors.end(), {c.r, c.g, c.b});
@@ -101,9 +105,10 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
   // Bones: pelvis, fragment (unmoved and at the optimum), femur.
   std::vector<TriangleMesh> bones;
   std::vector<ViewerMesh> meshes;
-  double radius = extent;
+  double radius = extent, inset = 0.0;
   if (d.labels) {
     const int block = block_for(*d.labels);
+    inset = 1.5 * block * d.labels->geometry.spacing_mm.maxCoeff();
     const Eigen::Matrix4d to_hip = d.model.hip_to_patient.inverse();
     TriangleMesh pelvis = label_surface(*d.labels, label_pelvis, block, to_hip);
     pelvis.name = "pelvis";
@@ -124,7 +129,10 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
       const Figure frag = fragment_figure(d, {&bones[0], &bones[1], &bones[2]}, {&bones[0], &bones[3], &bones[2]},
                                           layout::fragment.width, layout::fragment.height);
       write_figure(frag, out_dir, "fragment", files);
-      figs.fragment_png = encode_png(rasterise(frag));
+      Figure bare = frag;
+      bare.texts.clear();
+      figs.fragment_png = encode_png(rasterise(bare));
+      figs.fragment_texts = frag.texts;
     }
     // The view shows the hip region: the femoral head's surroundings, not the whole CT.
     radius = std::max(extent, 2.2 * d.model.head_radius_mm);
@@ -148,8 +156,8 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
     bones.push_back(head);
     meshes.push_back(viewer_mesh(head, "femur", "femur", {0.55f, 0.62f, 0.80f}, 0.3f));
   }
-  meshes.push_back(joint_mesh(d.before, scale, "joint_surface_before"));
-  if (d.optimum) meshes.push_back(joint_mesh(*d.optimum, scale, "joint_surface_optimum"));
+  meshes.push_back(joint_mesh(d.before, scale, "joint_surface_before", inset));
+  if (d.optimum) meshes.push_back(joint_mesh(*d.optimum, scale, "joint_surface_optimum", inset));
 
   files.paraview = write_paraview(d, bones, out_dir);
   for (const auto& p : files.figures) figs.file_links.push_back(p.filename().string());
