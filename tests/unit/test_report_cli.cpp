@@ -321,3 +321,18 @@ TEST(ReportParaView, PvbatchReadsTheSurfacesAndThePoseSeries) {
 
 }  // namespace
 }  // namespace coxa
+
+namespace coxa {
+namespace {
+
+TEST(ReportCli, DemoEndsWithTheReportAndPrintsItsPath) {
+  const fs::path dir = test::scratch_dir("report-demo-" + std::to_string(static_cast<long>(::getpid())));
+  const fs::path log = dir / "stdout.txt";
+  ASSERT_EQ(test::run_coxa("demo --out " + (dir / "demo").string(), log.string()), 0) << read_text(log);
+  const fs::path html = dir / "demo" / "report" / "report.html";
+  EXPECT_TRUE(fs::exists(html));
+  EXPECT_NE(read_text(log).find(html.string()), std::string::npos) << read_text(log);
+}
+
+}  // namespace
+}  // namespace coxa
