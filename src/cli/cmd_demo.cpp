@@ -19,6 +19,7 @@
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
 #include "coxa/phantom.hpp"
+#include "report/report.hpp"
 
 namespace coxa::cli {
 
@@ -81,6 +82,8 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
       l_lo = std::min(l_lo, sw.lateral_deg[i % nl]);
       l_hi = std::max(l_hi, sw.lateral_deg[i % nl]);
     }
+  // The seed's figures for this patient: heat map, pressure before and at the optimum, 3-D view.
+  const auto report = report::write_report(rq.out_path, dir / "report", {model_path});
   if (g.json) {
     JsonObject j = analysis_json(run);
     JsonObject optimum;
@@ -99,7 +102,8 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
         .str("ct", ct_dir.string())
         .str("model", model_path.string())
         .str("result", result_path.string())
-        .str("sweep", rq.out_path);
+        .str("sweep", rq.out_path)
+        .str("report", report.html.string());
     if (opt.found)
       j.object("optimum", optimum);
     else
@@ -144,6 +148,7 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
     }
     std::cout << fmt::format("  files              {}, {}, {}\n", model_path.string(),
                              result_path.string(), rq.out_path);
+    std::cout << fmt::format("  report             {}\n", report.html.string());
   }
   return opt.found ? 0 : static_cast<int>(ExitCode::no_answer);
 }
