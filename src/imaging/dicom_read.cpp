@@ -247,6 +247,7 @@ std::map<std::string, std::vector<Slice>> scan_folder(const fs::path& folder) {
   std::map<std::string, std::vector<Slice>> series;
   std::size_t not_dicom = 0, not_image = 0;
   for (const fs::path& file : files) {
+    if (has_dicom_magic(file)) check_dicom_structure(file);
     gdcm::Reader reader;
     reader.SetFileName(file.c_str());
     // Skipping the pixel data makes GDCM stop right after its element header.

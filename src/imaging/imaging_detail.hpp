@@ -37,6 +37,10 @@ inline std::string describe(const std::filesystem::path& path) {
 }
 
 // Throws IoError for a failed write of `path`.
+// Throws InputError naming `file` when an element header or value of the DICOM file runs past
+// its end (before GDCM, which can abort the process on such files). dicom_structure.cpp.
+void check_dicom_structure(const std::filesystem::path& file);
+
 [[noreturn]] inline void fail_write(const std::filesystem::path& path, const std::string& message) {
   throw IoError("writing CT '" + path.string() + "': " + message);
 }

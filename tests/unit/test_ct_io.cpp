@@ -468,6 +468,26 @@ TEST(CtIo, RefusesTruncatedDicomFile) {
   }
 }
 
+// Cut at every byte of the header region: each cut is an InputError naming the file, never an
+// abort inside GDCM (which asserts on some cuts inside an element header).
+TEST(CtIo, TruncatedDicomHeaderIsAnInputErrorAtEveryCut) {
+  const auto folder = scratch("dicom-truncated-every") / "series";
+  coxa::write_dicom_series(test_volume(false), folder);
+  const std::string whole = read_bytes(folder / "IM0003.dcm");
+  int refused = 0;
+  for (std::size_t keep = 133; keep < std::min<std::size_t>(whole.size(), 1600); keep += 1) {
+    write_bytes(folder / "IM0003.dcm", whole.substr(0, keep));
+    if (std::getenv("COXA_TEST_TRACE")) std::fprintf(stderr, "keep %zu\n", keep);
+    try {
+      coxa::read_ct(folder);
+    } catch (const coxa::InputError& e) {
+      ++refused;
+      EXPECT_NE(std::string(e.what()).find("IM0003.dcm"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(refused, static_cast<int>(std::min<std::size_t>(whole.size(), 1600) - 133));
+}
+
 TEST(CtIo, RefusesTruncatedNifti) {
   const auto dir = scratch("nifti-truncated");
   coxa::write_nifti(test_volume(true), dir / "ct.nii.gz");

@@ -1,0 +1,108 @@
+// check_dicom_structure (imaging_detail.hpp): walks a DICOM file's element headers before
+// GDCM parses it. Why: GDCM (as Debian builds it) asserts - and so aborts the whole process -
+// on some files cut short inside an element header; a damaged CT must be an InputError that
+// names the file, and one bad patient must never stop a cohort. The walk only checks that
+// every element header and every defined-length value lies inside the file; anything it does
+// not understand (big-endian or deflated transfer syntaxes, a malformed VR) it leaves to GDCM.
+#include <array>
+#include <cstdint>
+#include <fstream>
+#include <string>
+
+#include "imaging/imaging_detail.hpp"
+
+namespace coxa::imaging {
+
+namespace {
+
+std::uint16_t le16(const unsigned char* b) { return static_cast<std::uint16_t>(b[0] | (b[1] << 8)); }
+std::uint32_t le32(const unsigned char* b) {
+  return static_cast<std::uint32_t>(b[0]) | (static_cast<std::uint32_t>(b[1]) << 8) |
+         (static_cast<std::uint32_t>(b[2]) << 16) | (static_cast<std::uint32_t>(b[3]) << 24);
+}
+
+// Explicit-VR encodings whose length field is 4 bytes after 2 reserved ones.
+bool long_vr(const char* vr) {
+  static constexpr std::array<const char*, 13> kLong = {"OB", "OW", "OF", "SQ", "UT", "UN", "OD",
+                                                        "OL", "UC", "UR", "OV", "SV", "UV"};
+  for (const char* l : kLong)
+    if (vr[0] == l[0] && vr[1] == l[1]) return true;
+  return false;
+}
+
+bool plausible_vr(const char* vr) { return vr[0] >= 'A' && vr[0] <= 'Z' && vr[1] >= 'A' && vr[1] <= 'Z'; }
+
+}  // namespace
+
+void check_dicom_structure(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return;  // unreadable files are reported by the caller
+  in.seekg(0, std::ios::end);
+  const auto size = static_cast<std::uint64_t>(in.tellg());
+  if (size < 132) return;
+  std::uint64_t pos = 132;  // preamble + "DICM"
+  bool explicit_vr = true;
+  bool meta = true;
+  std::string transfer_syntax;
+  std::uint64_t meta_end = 0;
+  auto truncated = [&](const std::string& what) {
+    fail(file, "the DICOM file is truncated or corrupt: " + what + " at byte " + std::to_string(pos) +
+                   " runs past its end (" + std::to_string(size) + " bytes)");
+  };
+  unsigned char h[12];
+  while (pos < size) {
+    if (size - pos < 8) truncated("an element header");
+    in.seekg(static_cast<std::streamoff>(pos));
+    in.read(reinterpret_cast<char*>(h), 8);
+    const std::uint16_t group = le16(h);
+    if (meta && group != 0x0002) {  // the dataset starts: its encoding is the transfer syntax's
+      meta = false;
+      while (!transfer_syntax.empty() && (transfer_syntax.back() == '\0' || transfer_syntax.back() == ' '))
+        transfer_syntax.pop_back();
+      if (transfer_syntax == "1.2.840.10008.1.2.2" || transfer_syntax == "1.2.840.10008.1.2.1.99")
+        return;  // big-endian or deflated: GDCM's own checks apply
+      explicit_vr = transfer_syntax != "1.2.840.10008.1.2";
+    }
+    std::uint64_t header = 8;
+    std::uint32_t length = 0;
+    if (group == 0xFFFE || !explicit_vr) {  // items, delimiters, implicit VR: tag + 4-byte length
+      length = le32(h + 4);
+    } else {
+      const char vr[2] = {static_cast<char>(h[4]), static_cast<char>(h[5])};
+      if (!plausible_vr(vr)) return;  // not explicit VR as expected: leave it to GDCM
+      if (long_vr(vr)) {
+        if (size - pos < 12) truncated("an element header");
+        in.read(reinterpret_cast<char*>(h + 8), 4);
+        header = 12;
+        length = le32(h + 8);
+      } else {
+        length = le16(h + 6);
+      }
+    }
+    const std::uint16_t element = le16(h + 2);
+    if (length == 0xFFFFFFFFu) {  // undefined length: its contents follow as elements or items
+      pos += header;
+      continue;
+    }
+    if (length > size - pos - header) truncated("an element's value");
+    if (meta && group == 0x0002 && element == 0x0000 && length == 4) {  // group length
+      unsigned char g[4];
+      in.seekg(static_cast<std::streamoff>(pos + header));
+      in.read(reinterpret_cast<char*>(g), 4);
+      meta_end = pos + header + 4 + le32(g);
+      if (meta_end > size) truncated("the file meta information");
+    }
+    if (meta && group == 0x0002 && element == 0x0010) {
+      transfer_syntax.resize(length);
+      in.seekg(static_cast<std::streamoff>(pos + header));
+      in.read(transfer_syntax.data(), length);
+    }
+    pos += header + length;
+  }
+  if (meta || pos <= meta_end) {
+    pos = size;
+    truncated("the data set after the file meta information");
+  }
+}
+
+}  // namespace coxa::imaging
