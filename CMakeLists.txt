@@ -26,6 +26,7 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)
 include(cmake/FindCoxaGdcm.cmake)
+include(cmake/CoxaMpi.cmake)
 
 add_subdirectory(src)
 if(COXA_WITH_CUDA)
@@ -40,4 +41,4 @@ if(COXA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-message(STATUS "coxa ${PROJECT_VERSION}: CUDA backend ${COXA_WITH_CUDA}")
+message(STATUS "coxa ${PROJECT_VERSION}: CUDA backend ${COXA_WITH_CUDA}, MPI cohort queue ${COXA_HAVE_MPI}")

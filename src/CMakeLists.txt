@@ -12,6 +12,15 @@ if(COXA_WITH_CUDA)
   list(FILTER COXA_CORE_SOURCES EXCLUDE REGEX ".*_stub\\.cpp$")
 endif()
 
+# The cohort runner; its MPI queue is real when MPI was found, a one-process stub otherwise.
+file(GLOB COXA_COHORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cohort/*.cpp)
+if(COXA_HAVE_MPI)
+  list(FILTER COXA_COHORT_SOURCES EXCLUDE REGEX ".*/mpi_world_stub\\.cpp$")
+else()
+  list(FILTER COXA_COHORT_SOURCES EXCLUDE REGEX ".*/mpi_world\\.cpp$")
+endif()
+list(APPEND COXA_CORE_SOURCES ${COXA_COHORT_SOURCES})
+
 add_library(coxa_core STATIC ${COXA_CORE_SOURCES})
 target_include_directories(coxa_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                      PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
@@ -21,6 +30,9 @@ target_compile_definitions(coxa_core PUBLIC COXA_VERSION="${PROJECT_VERSION}"
                                             $<$<BOOL:${COXA_WITH_CUDA}>:COXA_WITH_CUDA=1>
                                      PRIVATE ${HDF5_DEFINITIONS})
 target_compile_options(coxa_core PRIVATE -Wall -Wextra -Wpedantic)
+if(COXA_HAVE_MPI)
+  target_link_libraries(coxa_core PRIVATE MPI::MPI_C)
+endif()
 if(COXA_NATIVE)
   target_compile_options(coxa_core PUBLIC -march=native)
 endif()

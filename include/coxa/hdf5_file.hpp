@@ -71,6 +71,10 @@ class File {
   void write_scalar(const std::string& path, double value, const std::string& units);
   void write_scalar(const std::string& path, std::int32_t value, const std::string& units);
   void write_string(const std::string& path, const std::string& value);  // scalar string dataset
+  // A 1-D dataset of variable-length UTF-8 strings (h5py reads it as an array of str); the
+  // cohort summary's text columns. Defined in hdf5_strings.cpp.
+  void write_strings(const std::string& path, const std::vector<std::string>& values);
+  std::vector<std::string> read_strings(const std::string& path) const;
 
   // Creates a chunked, compressed float32 dataset of `dims` filled later by write_rows.
   void create_f32(const std::string& path, const std::vector<hsize>& dims,

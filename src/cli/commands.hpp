@@ -14,5 +14,6 @@ void register_analyze(CLI::App& app, GlobalOptions& global, std::function<int()>
 void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 void register_demo(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 void register_sweep(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
+void register_cohort(CLI::App& app, GlobalOptions& global, std::function<int()>& run);
 
 }  // namespace coxa::cli

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   cli::register_prepare(app, global, run);
   cli::register_analyze(app, global, run);
   cli::register_sweep(app, global, run);
+  cli::register_cohort(app, global, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

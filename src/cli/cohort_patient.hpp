@@ -1,0 +1,27 @@
+// One patient of `coxa cohort`: config of its row, prepare (CT -> model.h5), pre-operative
+// analysis (result.h5), sweep (sweep.h5), optimum; its folder built under a temporary name
+// and renamed when done (cohort/patient_folder.hpp). Never throws for the patient's own
+// failures: they come back as a failed result with the stage and the reason.
+#pragma once
+#include <filesystem>
+#include <semaphore>
+#include <string>
+
+#include "cli/common.hpp"
+#include "cohort/manifest.hpp"
+#include "cohort/patient_result.hpp"
+
+namespace coxa::cli {
+
+struct CohortContext {
+  std::filesystem::path out_dir;
+  GlobalOptions global;              // --config and --set shared by every row
+  std::string backend = "auto";      // sweep backend: auto | cpu | cuda
+  int threads = 1;                   // CPU threads for one patient's segmentation and sweep
+  bool resume = false;               // skip patients whose folder is complete and valid
+  std::counting_semaphore<>* ct_slots = nullptr;  // bounds the CTs in memory at once
+};
+
+cohort::PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortContext& ctx);
+
+}  // namespace coxa::cli
