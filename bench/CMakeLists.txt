@@ -30,4 +30,10 @@ if(COXA_BUILD_TESTS)
                    -DFILTER=BM_PrepareCt/128/112
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_prepare_ct.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  add_test(NAME bench_smoke_cohort
+           COMMAND ${CMAKE_COMMAND}
+                   -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/bench_cohort.sh
+                   -DCOXA=$<TARGET_FILE:coxa>
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/smoke_cohort
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cohort_smoke.cmake)
 endif()

@@ -31,7 +31,12 @@ target_compile_definitions(coxa_core PUBLIC COXA_VERSION="${PROJECT_VERSION}"
                                      PRIVATE ${HDF5_DEFINITIONS})
 target_compile_options(coxa_core PRIVATE -Wall -Wextra -Wpedantic)
 if(COXA_HAVE_MPI)
-  target_link_libraries(coxa_core PRIVATE MPI::MPI_C)
+  # Why: only the queue's one file sees MPI's headers; the rest of the core builds as without.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cohort/mpi_world.cpp PROPERTIES
+    INCLUDE_DIRECTORIES "${MPI_C_INCLUDE_DIRS}"
+    COMPILE_DEFINITIONS "${MPI_C_COMPILE_DEFINITIONS}"
+    COMPILE_OPTIONS "${MPI_C_COMPILE_OPTIONS}")
+  target_link_libraries(coxa_core PRIVATE ${MPI_C_LIBRARIES})
 endif()
 if(COXA_NATIVE)
   target_compile_options(coxa_core PUBLIC -march=native)

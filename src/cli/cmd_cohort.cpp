@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <semaphore>
 #include <thread>
 
@@ -57,7 +58,10 @@ int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
   std::vector<std::size_t> rows;
   for (const auto& row : manifest.rows)
     if (row.index % shard.count == shard.index) rows.push_back(row.index);
-  std::filesystem::create_directories(o.out);
+  std::error_code ec;  // several ranks may create it at once: only the result matters
+  std::filesystem::create_directories(o.out, ec);
+  if (!std::filesystem::is_directory(o.out))
+    throw IoError(fmt::format("cannot create the output folder {}", o.out));
 
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int budget = g.threads > 0 ? g.threads : cores;

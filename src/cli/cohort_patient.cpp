@@ -6,6 +6,8 @@
 #include <cmath>
 #include <exception>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "cli/analysis_summary.hpp"
 #include "cli/prepare_ct.hpp"
@@ -15,6 +17,7 @@
 #include "coxa/atomic_path.hpp"
 #include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
+#include "coxa/joint_model.hpp"
 #include "coxa/model_file.hpp"
 
 namespace coxa::cli {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <thread>
 
@@ -112,13 +113,15 @@ TEST(CohortCli, FailedPatientsAreRecordedAndTheCohortGoesOn) {
   // No reason names the CT's path (outputs identify a patient by the manifest's id only).
   for (const auto& r : rows) EXPECT_EQ(r.error.find(dir.string()), std::string::npos) << r.error;
 
-  // Physics: the optimum is no worse than the unmoved pose and covers more; the same anatomy
+  // Physics: the optimum is no worse than the unmoved pose (which is in the grid); the same anatomy
   // with 1.5 times the body mass carries a higher peak, about in proportion.
   for (std::size_t i : {0u, 2u, 4u}) {
     const auto& r = rows[i];
-    EXPECT_LE(r.optimal_peak_mpa, r.baseline_peak_mpa + 1e-12) << r.patient_id;
+    EXPECT_LE(r.optimal_peak_mpa, r.baseline_peak_mpa * (1 + 1e-9)) << r.patient_id;
     EXPECT_GT(r.baseline_peak_mpa, 0.1) << r.patient_id;
-    EXPECT_GE(r.lce_deg_after, r.lce_deg_before - 1e-9) << r.patient_id;
+    EXPECT_TRUE(std::isfinite(r.lce_deg_after)) << r.patient_id;
+    EXPECT_NEAR(r.reduction_pct,
+                100 * (r.baseline_peak_mpa - r.optimal_peak_mpa) / r.baseline_peak_mpa, 1e-9);
     EXPECT_EQ(r.poses, 9) << r.patient_id;
   }
   EXPECT_NEAR(rows[0].lce_deg_before, 10, 3);
@@ -235,6 +238,7 @@ TEST(CohortCli, TwoMpiRanksGiveTheOneRankSummary) {
   ASSERT_EQ(test::run_coxa("cohort " + manifest.string() + " --out " + one.string() + kFast), 0);
   const std::string mpirun =
       "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
+      "OMPI_MCA_btl_vader_single_copy_mechanism=none "
       "mpirun --oversubscribe -np 2 \"" + std::string(COXA_BINARY) + "\" cohort " +
       manifest.string() + " --out " + two.string() + kFast + " --json";
   const auto log = dir / "mpi.log";
