@@ -97,7 +97,7 @@ int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
     std::string backend;
     for (const auto& r : results)
       if (!r.backend.empty() && backend.find(r.backend) == std::string::npos)
-        backend += (backend.empty() ? "" : ",") + r.backend;
+        backend += (backend.empty() ? std::string() : std::string(",")) + r.backend;
     cohort::write_summary(o.out, stem, results, to_toml(base), backend.empty() ? "cpu" : backend);
     const auto failed = static_cast<std::size_t>(
         std::count_if(results.begin(), results.end(), [](const auto& r) { return !r.ok; }));

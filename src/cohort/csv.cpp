@@ -54,7 +54,10 @@ std::string csv_field(const std::string& value) {
 
 std::string csv_record(const std::vector<std::string>& fields) {
   std::string s;
-  for (std::size_t i = 0; i < fields.size(); ++i) s += (i ? "," : "") + csv_field(fields[i]);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (i) s += ',';
+    s += csv_field(fields[i]);
+  }
   return s;
 }
 

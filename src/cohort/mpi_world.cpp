@@ -1,6 +1,9 @@
 // MpiWorld over MPI (built when CMake finds it). See mpi_world.hpp for the protocol.
 #include "cohort/mpi_world.hpp"
 
+// Why: only MPI's C API is used; its deprecated C++ bindings would need libmpi_cxx.
+#define OMPI_SKIP_MPICXX 1
+#define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 
 #include <chrono>
