@@ -129,7 +129,7 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
   }
   if (ctx.resume && !config_failure) {
     if (auto done = cohort::completed_result(final_folder, row.patient_id, r.inputs_key)) {
-      spdlog::info("patient {}: skipped (complete)", row.patient_id);
+      done->skipped = true;  // the progress line says so
       return *done;
     }
   }

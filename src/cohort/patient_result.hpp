@@ -24,6 +24,7 @@ struct PatientResult {
   std::string backend;
   double prepare_seconds = 0, sweep_seconds = 0, total_seconds = 0;
   std::string inputs_key;   // fingerprint of the row's inputs (resume); not in the summary
+  bool skipped = false;     // --resume found it complete (progress display only; not encoded)
 };
 
 // A result with every number NaN: the starting point of each patient.

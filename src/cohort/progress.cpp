@@ -20,6 +20,7 @@ std::string duration_text(double s) {
 
 std::string outcome(const PatientResult& r) {
   if (!r.ok) return "failed: " + r.error;
+  if (r.skipped) return "skipped (complete)";
   return fmt::format("ok: LCE {:.1f} -> {:.1f} deg, peak {:.2f} -> {:.2f} MPa ({:.0f} s)",
                      r.lce_deg_before, r.lce_deg_after, r.baseline_peak_mpa, r.optimal_peak_mpa,
                      r.total_seconds);
@@ -37,8 +38,13 @@ CohortProgress::CohortProgress(ProgressMode mode, std::size_t total)
 void CohortProgress::patient_done(const PatientResult& r) {
   ++done_;
   if (!r.ok) ++failed_;
+  if (r.skipped) ++skipped_;
+  // Why: patients skipped by --resume take no time and would make the ETA too hopeful.
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  const double eta = s / static_cast<double>(done_) * static_cast<double>(total_ - done_);
+  const std::size_t computed = done_ - skipped_;
+  const double eta = computed == 0 ? (done_ == total_ ? 0.0 : std::nan(""))
+                                   : s / static_cast<double>(computed) *
+                                         static_cast<double>(total_ - done_);
   if (mode_ == ProgressMode::quiet) return;
   if (mode_ == ProgressMode::lines) {
     spdlog::info("[{}/{}] {} {}; ETA {}", done_, total_, r.patient_id, outcome(r),

@@ -22,7 +22,7 @@ class CohortProgress {
 
  private:
   ProgressMode mode_;
-  std::size_t total_, done_ = 0, failed_ = 0;
+  std::size_t total_, done_ = 0, failed_ = 0, skipped_ = 0;
   std::chrono::steady_clock::time_point start_;
 };
 

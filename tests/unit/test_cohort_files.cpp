@@ -117,8 +117,12 @@ TEST(CohortResult, RecordsRoundTripExactly) {
     const PatientResult r = sample_result("P1", ok);
     const PatientResult back = decode_result(result_columns(true), encode_result(r, true));
     EXPECT_EQ(encode_result(back, true), encode_result(r, true));
-    EXPECT_EQ(back.lce_deg_before, r.lce_deg_before);
-    EXPECT_EQ(back.lce_deg_after, r.lce_deg_after);
+    if (ok) {
+      EXPECT_EQ(back.lce_deg_before, r.lce_deg_before);  // bit for bit
+      EXPECT_EQ(back.lce_deg_after, r.lce_deg_after);
+    } else {
+      EXPECT_TRUE(std::isnan(back.lce_deg_before));
+    }
     EXPECT_EQ(back.ok, ok);
     EXPECT_EQ(back.error, r.error);
     EXPECT_TRUE(std::isnan(back.ace_deg_before));
