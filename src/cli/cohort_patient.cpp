@@ -1,5 +1,6 @@
 #include "cli/cohort_patient.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -68,7 +69,14 @@ Config row_config(const cohort::ManifestRow& row, const GlobalOptions& g,
   overrides.insert(overrides.end(), row.overrides.begin(), row.overrides.end());
   std::optional<fs::path> file;
   if (!g.config_file.empty()) file = g.config_file;
-  return load_config(file, overrides);
+  try {
+    return load_config(file, overrides);
+  } catch (const ConfigError& e) {
+    // Why: the row's values reach load_config as overrides; say where they came from.
+    throw ConfigError(fmt::format("manifest line {} (body_mass_kg and section.key columns "
+                                  "applied as overrides): {}",
+                                  row.line, e.what()));
+  }
 }
 
 double at(const h5::File& f, const std::string& path, std::size_t index) {
