@@ -30,6 +30,9 @@ void check_patient_id(const std::string& id, const std::string& where) {
   if (id.empty()) throw bad("is empty");
   if (id.size() > 64) throw bad("is longer than 64 characters");
   if (id.front() == '.') throw bad("starts with '.'");
+  // Why: DIR/<id> must not be taken for a summary file or another patient's temporary folder.
+  if (id.rfind("cohort_summary", 0) == 0) throw bad("starts with 'cohort_summary'");
+  if (id.find(".tmp-") != std::string::npos) throw bad("holds '.tmp-'");
   for (char c : id) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '_' || c == '.' || c == '-';

@@ -15,6 +15,7 @@ struct ManifestRow {
   std::size_t index = 0;                // 0-based position among the data rows
   std::size_t line = 0;                 // 1-based line in the file (for messages)
   std::string patient_id;               // [A-Za-z0-9_.-], 1-64 chars, not starting with '.'
+                                        // or cohort_summary, without '.tmp-'
   std::filesystem::path ct;             // resolved against the manifest's folder
   std::string side;                     // as written; checked when the patient runs
   std::string body_mass_kg;             // as written; becomes load.body_mass_kg=<value>

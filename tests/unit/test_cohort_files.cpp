@@ -79,7 +79,7 @@ TEST(CohortManifest, RefusalsNameTheColumnOrTheRow) {
       refusal(write_manifest(dir, "patient_id,ct,side,body_mass_kg\nP1,a,right,60\nP1,b,left,70\n"));
   EXPECT_NE(dup.find("line 3"), std::string::npos) << dup;
   EXPECT_NE(dup.find("line 2"), std::string::npos) << dup;
-  for (const char* id : {"../x", "a/b", "..", "", ".hidden", "a b"}) {
+  for (const char* id : {"../x", "a/b", "..", "", ".hidden", "a b", "cohort_summary.csv", "P1.tmp-1-2"}) {
     const std::string why = refusal(write_manifest(
         dir, std::string("patient_id,ct,side,body_mass_kg\nP0,a,right,60\n\"") + id + "\",a,right,60\n"));
     EXPECT_NE(why.find("line 3"), std::string::npos) << id << ": " << why;
