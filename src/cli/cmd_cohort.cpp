@@ -1,14 +1,18 @@
 // `coxa cohort MANIFEST.csv --out DIR [--resume] [--strict] [--jobs N] [--max-cts N]
 // [--shard i/n] [--backend auto|cpu|cuda]`: many patients from one manifest (docs/cohort.md).
 #include <fmt/format.h>
+#include <sys/prctl.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <semaphore>
 #include <thread>
 
+#include "cli/cohort_child.hpp"
 #include "cli/cohort_patient.hpp"
 #include "cli/commands.hpp"
 #include "cli/json_writer.hpp"
@@ -28,6 +32,8 @@ struct CohortOptions {
   std::string manifest, out, backend = "auto", shard;
   bool resume = false, strict = false;
   int jobs = 0, max_cts = 0;
+  long long only_row = -1;  // set by the cohort for its child processes (cohort_child.hpp)
+  long long parent_pid = 0;
 };
 
 struct Shard {
@@ -47,7 +53,41 @@ Shard parse_shard(const std::string& text) {
   return s;
 }
 
+// The child's side: one row, in this process; the result goes to stdout for the parent.
+int run_cohort_row(const CohortOptions& o, const GlobalOptions& g) {
+  // Why: a killed cohort must not leave its patients running: they would race a --resume.
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (o.parent_pid > 0 && ::getppid() != static_cast<pid_t>(o.parent_pid)) return 1;
+  cohort::install_cohort_logging(true);
+  const cohort::Manifest manifest = cohort::read_manifest(o.manifest);
+  if (o.only_row >= static_cast<long long>(manifest.rows.size()))
+    throw ConfigError(fmt::format("--only-row {}: the manifest has {} rows", o.only_row,
+                                  manifest.rows.size()));
+  CohortContext ctx;
+  ctx.out_dir = o.out;
+  ctx.global = g;
+  ctx.backend = o.backend;
+  ctx.threads = std::max(1, g.threads);
+  ctx.resume = o.resume;
+  ctx.prepared = report_prepared;
+  report_result(run_cohort_patient(manifest.rows[static_cast<std::size_t>(o.only_row)], ctx));
+  return 0;
+}
+
+// What a child is started with: the same manifest, folder, config and backend, this
+// patient's share of the threads.
+std::vector<std::string> child_args(const CohortOptions& o, const GlobalOptions& g, int threads) {
+  std::vector<std::string> a = {"cohort", o.manifest, "--out", o.out, "--backend", o.backend,
+                                "--threads", std::to_string(threads)};
+  if (o.resume) a.push_back("--resume");
+  a.insert(a.end(), {"--parent-pid", std::to_string(::getpid())});
+  if (!g.config_file.empty()) a.insert(a.end(), {"--config", g.config_file});
+  for (const auto& s : g.overrides) a.insert(a.end(), {"--set", s});
+  return a;
+}
+
 int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
+  if (o.only_row >= 0) return run_cohort_row(o, g);
   const auto t0 = std::chrono::steady_clock::now();
   cohort::MpiWorld world;
   const bool coordinator = world.rank() == 0;
@@ -66,19 +106,18 @@ int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int budget = g.threads > 0 ? g.threads : cores;
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1, std::min<int>(budget, static_cast<int>(rows.size())));
+  const int threads = std::max(1, budget / jobs);
   std::counting_semaphore<> ct_slots(o.max_cts > 0 ? o.max_cts : jobs);
-  CohortContext ctx;
-  ctx.out_dir = o.out;
-  ctx.global = g;
-  ctx.backend = o.backend;
-  ctx.threads = std::max(1, budget / jobs);
-  ctx.resume = o.resume;
-  ctx.ct_slots = &ct_slots;
+  ChildCommand child;
+  child.executable = std::filesystem::read_symlink("/proc/self/exe");
+  child.args = child_args(o, g, threads);
+  child.out_dir = o.out;
+  child.ct_slots = &ct_slots;
   if (coordinator)
     spdlog::info("cohort: {} of {} patients{}, {} at a time ({} threads each), {} rank{}",
                  rows.size(), manifest.rows.size(),
                  shard.count > 1 ? fmt::format(" (shard {}/{})", shard.index, shard.count) : "",
-                 jobs, ctx.threads, world.size(), world.size() > 1 ? "s" : "");
+                 jobs, threads, world.size(), world.size() > 1 ? "s" : "");
 
   cohort::CohortProgress progress(
       coordinator ? cohort::progress_mode(g.quiet || g.json) : cohort::ProgressMode::quiet,
@@ -86,7 +125,7 @@ int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
   std::vector<cohort::PatientResult> results;
   try {
     results = cohort::run_rows(
-        rows, jobs, [&](std::size_t i) { return run_cohort_patient(manifest.rows[i], ctx); },
+        rows, jobs, [&](std::size_t i) { return run_patient_in_child(manifest.rows[i], child); },
         [&](std::size_t, const cohort::PatientResult& r) { progress.patient_done(r); }, world);
     if (!coordinator) return 0;
     for (std::size_t k = 0; k < rows.size(); ++k)  // a result lost its id only to an internal throw
@@ -156,6 +195,9 @@ void register_cohort(CLI::App& app, GlobalOptions& global, std::function<int()>&
                   "writes cohort_summary.shard-i-of-n.{csv,h5}");
   cmd->add_option("--backend", o->backend, "Sweep backend: auto | cpu | cuda")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  cmd->add_option("--only-row", o->only_row, "Internal: run one manifest row in this process")
+      ->group("");  // hidden: how the cohort starts each patient's process
+  cmd->add_option("--parent-pid", o->parent_pid, "Internal: the cohort process")->group("");
   add_global_options(*cmd, global);
   cmd->callback([o, &global, &run] { run = [o, &global] { return run_cohort(*o, global); }; });
 }

@@ -33,8 +33,8 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The reason as one line, the CT's path replaced by "<ct>": outputs never name more of the
-// patient than the manifest's id, and a path may hold a name.
+}  // namespace
+
 std::string clean_reason(std::string text, const fs::path& ct) {
   for (char& c : text)
     if (c == '\n' || c == '\r') c = ' ';
@@ -45,20 +45,7 @@ std::string clean_reason(std::string text, const fs::path& ct) {
   return text;
 }
 
-class CtSlot {  // one of the CTs allowed in memory at once
- public:
-  explicit CtSlot(std::counting_semaphore<>* s) : s_(s) {
-    if (s_) s_->acquire();
-  }
-  ~CtSlot() {
-    if (s_) s_->release();
-  }
-  CtSlot(const CtSlot&) = delete;
-  CtSlot& operator=(const CtSlot&) = delete;
-
- private:
-  std::counting_semaphore<>* s_;
-};
+namespace {
 
 // The row's config: the cohort's --config and --set, then body_mass_kg, then its own columns.
 Config row_config(const cohort::ManifestRow& row, const GlobalOptions& g,
@@ -114,7 +101,6 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
   const auto t0 = Clock::now();
   PatientResult r = cohort::empty_result(row.patient_id);
   r.side = row.side;
-  cohort::remove_leftovers(ctx.out_dir, row.patient_id);
   const fs::path final_folder = ctx.out_dir / row.patient_id;
 
   // The row's config first: --resume compares the fingerprint of the resolved inputs. A bad
@@ -160,10 +146,8 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
       g.quiet = true;
       g.threads = ctx.threads;
       const fs::path model_path = folder.temp() / "model.h5";
-      {
-        CtSlot slot(ctx.ct_slots);
-        run_prepare_ct(CtPrepareRequest{row.ct.string(), "", row.side, model_path.string()}, g);
-      }
+      run_prepare_ct(CtPrepareRequest{row.ct.string(), "", row.side, model_path.string()}, g);
+      if (ctx.prepared) ctx.prepared();  // the CT and its labels are out of memory now
       r.prepare_seconds = since(t0);
 
       stage = "analysis";

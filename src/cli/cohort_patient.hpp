@@ -4,7 +4,7 @@
 // failures: they come back as a failed result with the stage and the reason.
 #pragma once
 #include <filesystem>
-#include <semaphore>
+#include <functional>
 #include <string>
 
 #include "cli/common.hpp"
@@ -19,9 +19,15 @@ struct CohortContext {
   std::string backend = "auto";      // sweep backend: auto | cpu | cuda
   int threads = 1;                   // CPU threads for one patient's segmentation and sweep
   bool resume = false;               // skip patients whose folder is complete and valid
-  std::counting_semaphore<>* ct_slots = nullptr;  // bounds the CTs in memory at once
+  std::function<void()> prepared;    // called once the CT is prepared (and out of memory)
 };
 
+// The reason as one line, the CT's path replaced by "<ct>": outputs never name more of the
+// patient than the manifest's id, and a path may hold a name.
+std::string clean_reason(std::string text, const std::filesystem::path& ct);
+
+// Runs the row in this process (the child of cohort_child.hpp); the caller has removed the
+// patient's leftover temporaries.
 cohort::PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortContext& ctx);
 
 }  // namespace coxa::cli

@@ -20,6 +20,7 @@ class RoutingSink final : public spdlog::sinks::sink {
   void log(const spdlog::details::log_msg& msg) override {
     if (current_patient_sink != nullptr) {
       current_patient_sink->log(msg);
+      current_patient_sink->flush();  // Why: a patient that crashes keeps its log to that line
     } else if (console_->should_log(msg.level)) {
       console_->log(msg);
     }

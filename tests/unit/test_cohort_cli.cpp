@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -83,6 +84,16 @@ TEST(CohortCli, FailedPatientsAreRecordedAndTheCohortGoesOn) {
     fs::copy_file(dir / "whole.nii", dir / "damaged.nii");
     fs::resize_file(dir / "damaged.nii", size / 3);
   }
+  {  // a DICOM folder with one slice cut short inside its header (GDCM may abort on it)
+    ASSERT_EQ(test::run_coxa("phantom --size small --format dicom --quiet --lce 15 --out " +
+                             (dir / "dicom").string()),
+              0);
+    std::vector<fs::path> slices;
+    for (const auto& e : fs::directory_iterator(dir / "dicom")) slices.push_back(e.path());
+    std::sort(slices.begin(), slices.end());
+    ASSERT_GT(slices.size(), 50u);
+    fs::resize_file(slices[40], 300);
+  }
   const auto manifest = write_text(dir / "manifest.csv",
                                    "patient_id,ct,side,body_mass_kg,solver.max_iterations\n"
                                    "P1,lce10.nii.gz,right,60,\n"
@@ -90,14 +101,15 @@ TEST(CohortCli, FailedPatientsAreRecordedAndTheCohortGoesOn) {
                                    "P3,lce10.nii.gz,right,90,\n"
                                    "P4,missing.nii.gz,right,60,\n"
                                    "P5,lce25l.nii.gz,left,70,200\n"
-                                   "P6,lce10.nii.gz,right,-3,\n");
+                                   "P6,lce10.nii.gz,right,-3,\n"
+                                   "P7,dicom,right,60,\n");
   const auto out = dir / "out";
   ASSERT_EQ(test::run_coxa("cohort " + manifest.string() + " --out " + out.string() + kFast,
                            (dir / "log.txt").string()),
             0);
   const auto rows = summary(out);
-  ASSERT_EQ(rows.size(), 6u);
-  const std::vector<std::string> ids = {"P1", "P2", "P3", "P4", "P5", "P6"};
+  ASSERT_EQ(rows.size(), 7u);
+  const std::vector<std::string> ids = {"P1", "P2", "P3", "P4", "P5", "P6", "P7"};
   for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].patient_id, ids[i]);
   EXPECT_TRUE(rows[0].ok) << rows[0].error;
   EXPECT_TRUE(rows[2].ok) << rows[2].error;
@@ -110,6 +122,12 @@ TEST(CohortCli, FailedPatientsAreRecordedAndTheCohortGoesOn) {
   EXPECT_FALSE(rows[5].ok);
   EXPECT_EQ(rows[5].error_code, 2);
   EXPECT_NE(rows[5].error.find("body_mass_kg"), std::string::npos) << rows[5].error;
+  EXPECT_NE(rows[5].error.find("manifest line 7"), std::string::npos) << rows[5].error;
+  // The damaged DICOM series fails that patient only, whether the reader refuses it (exit-3
+  // class) or the DICOM library aborts the patient's process ("crashed: signal 6").
+  EXPECT_FALSE(rows[6].ok);
+  EXPECT_TRUE(rows[6].error_code == 3 || rows[6].error.rfind("crashed", 0) == 0) << rows[6].error;
+  EXPECT_TRUE(fs::exists(out / "P7" / "status.csv"));
   // No reason names the CT's path (outputs identify a patient by the manifest's id only).
   for (const auto& r : rows) EXPECT_EQ(r.error.find(dir.string()), std::string::npos) << r.error;
 
