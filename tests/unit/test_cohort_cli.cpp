@@ -25,9 +25,10 @@ namespace fs = std::filesystem;
 using cohort::PatientResult;
 
 // Small phantoms and a 3 x 3 pose grid keep one patient to a few seconds.
-const std::string kFast =
-    " --jobs 1 --threads 1 --backend cpu --set 'sweep.anterior_deg=[0,20,10]'"
+const std::string kGrid =
+    " --threads 1 --backend cpu --set 'sweep.anterior_deg=[0,20,10]'"
     " --set 'sweep.lateral_deg=[0,20,10]'";
+const std::string kFast = " --jobs 1" + kGrid;
 
 fs::path scratch(const std::string& name) {
   return test::scratch_dir("cohort-" + name + "-" + std::to_string(::getpid()));
@@ -242,6 +243,18 @@ TEST(CohortCli, KilledRunResumesToTheUninterruptedSummary) {
                            " --resume"),
             0);
   EXPECT_EQ(comparable(summary(sharded)), comparable(expected));
+}
+
+TEST(CohortCli, PatientsInParallelGiveTheSameSummary) {
+  const auto dir = scratch("jobs");
+  const auto manifest = good_cohort(dir);
+  const auto one = dir / "one", three = dir / "three";
+  ASSERT_EQ(test::run_coxa("cohort " + manifest.string() + " --out " + one.string() + kFast), 0);
+  // Three at a time, one CT in memory at a time.
+  ASSERT_EQ(test::run_coxa("cohort " + manifest.string() + " --out " + three.string() + kGrid +
+                           " --jobs 3 --max-cts 1"),
+            0);
+  EXPECT_EQ(comparable(summary(three)), comparable(summary(one)));
 }
 
 TEST(CohortCli, TwoMpiRanksGiveTheOneRankSummary) {
