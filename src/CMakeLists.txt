@@ -13,6 +13,15 @@ if(COXA_WITH_CUDA)
   list(FILTER COXA_CORE_SOURCES EXCLUDE REGEX ".*_stub\\.cpp$")
 endif()
 
+# The cohort runner; its MPI queue is real when MPI was found, a one-process stub otherwise.
+file(GLOB COXA_COHORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cohort/*.cpp)
+if(COXA_HAVE_MPI)
+  list(FILTER COXA_COHORT_SOURCES EXCLUDE REGEX ".*/mpi_world_stub\\.cpp$")
+else()
+  list(FILTER COXA_COHORT_SOURCES EXCLUDE REGEX ".*/mpi_world\\.cpp$")
+endif()
+list(APPEND COXA_CORE_SOURCES ${COXA_COHORT_SOURCES})
+
 add_library(coxa_core STATIC ${COXA_CORE_SOURCES})
 target_include_directories(coxa_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                                      PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_INCLUDE_DIRS})
@@ -22,6 +31,14 @@ target_compile_definitions(coxa_core PUBLIC COXA_VERSION="${PROJECT_VERSION}"
                                             $<$<BOOL:${COXA_WITH_CUDA}>:COXA_WITH_CUDA=1>
                                      PRIVATE ${HDF5_DEFINITIONS})
 target_compile_options(coxa_core PRIVATE -Wall -Wextra -Wpedantic)
+if(COXA_HAVE_MPI)
+  # Why: only the queue's one file sees MPI's headers; the rest of the core builds as without.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cohort/mpi_world.cpp PROPERTIES
+    INCLUDE_DIRECTORIES "${MPI_C_INCLUDE_DIRS}"
+    COMPILE_DEFINITIONS "${MPI_C_COMPILE_DEFINITIONS}"
+    COMPILE_OPTIONS "${MPI_C_COMPILE_OPTIONS}")
+  target_link_libraries(coxa_core PRIVATE ${MPI_C_LIBRARIES})
+endif()
 if(COXA_NATIVE)
   target_compile_options(coxa_core PUBLIC -march=native)
 endif()

@@ -10,6 +10,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
   libgtest-dev libbenchmark-dev
   chromium fonts-dejavu-core   # the report's browser test (headless screenshot)
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()
