@@ -50,7 +50,15 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--rings")) rings = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--cpu-poses")) cpu_poses = std::strtoull(argv[i + 1], nullptr, 10);
-    if (!std::strcmp(argv[i], "--poses")) sizes = {std::strtoull(argv[i + 1], nullptr, 10)};
+    if (!std::strcmp(argv[i], "--poses")) {  // a comma-separated list
+      sizes.clear();
+      for (const char* p = argv[i + 1]; *p;) {
+        char* end = nullptr;
+        sizes.push_back(std::strtoull(p, &end, 10));
+        p = *end == ',' ? end + 1 : end;
+        if (end == p && *p) break;
+      }
+    }
   }
   if (!coxa::cuda_backend_available()) {
     std::printf("{\"skipped\": \"%s\"}\n", coxa::cuda_backend_unavailable_reason().c_str());

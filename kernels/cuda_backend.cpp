@@ -51,10 +51,7 @@ class CudaBackend final : public Backend {
   // Single analyses are milliseconds of host work: they run on the host, with the same code.
   std::vector<ContactResult> solve_batch(const JointModel& model,
                                          const std::vector<MechanicsParams>& params) override {
-    std::vector<ContactResult> out(params.size());
-    sweep::parallel_for(params.size(), threads_,
-                        [&](std::size_t i) { out[i] = solve_contact(model, params[i]); });
-    return out;
+    return solve_batch_on_host(model, params, threads_);
   }
 
   void sweep(const SweepRequest& req, const ChunkConsumer& consume,

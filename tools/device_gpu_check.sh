@@ -4,6 +4,8 @@
 # the CUDA backend for sm_90, run the GPU tests, compute-sanitizer memcheck and racecheck on
 # the pose kernel, and the GPU sweep benchmark. Logs and JSON land in $OUT.
 # Usage (from the repository root, .device carried): tools/device_gpu_check.sh [bench args]
+# COXA_CHECK_VARIANTS="2" limits the per-variant test runs; COXA_CHECK_QUICK=1 runs the
+# sanitizers on the shared-memory variant only (the per-thread one was checked clean before).
 set -uo pipefail
 OUT=${OUT:-/tmp/coxa-out}
 mkdir -p "$OUT"
@@ -21,12 +23,13 @@ grep -E "registers|stack frame" "$OUT/build.log" | sort -u | head -6
 echo "build: $(( $(date +%s) - t0 )) s"
 cd build/gpu
 ./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
-for variant in 1 2 5; do  # every kernel variant gives the CPU's answers
+for variant in ${COXA_CHECK_VARIANTS:-1 2 5}; do  # every kernel variant gives the CPU's answers
   COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
 for tool in memcheck racecheck; do
-  compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
+  : >"$OUT/sanitizer_$tool.log"
+  [ -n "${COXA_CHECK_QUICK:-}" ] || compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
     --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >"$OUT/sanitizer_$tool.log" 2>&1
   COXA_CUDA_KERNEL_VARIANT=2 compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
     --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >>"$OUT/sanitizer_$tool.log" 2>&1

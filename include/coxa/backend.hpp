@@ -36,6 +36,11 @@ std::string cuda_backend_unavailable_reason();
 std::unique_ptr<Backend> make_backend(const std::string& name, int threads = 0);
 
 namespace detail {
+// Independent single solves on `threads` host threads (what both backends' solve_batch do:
+// a single analysis is milliseconds of host work).
+std::vector<ContactResult> solve_batch_on_host(const JointModel& model,
+                                               const std::vector<MechanicsParams>& params,
+                                               int threads);
 std::unique_ptr<Backend> make_cpu_backend(int threads);
 std::unique_ptr<Backend> make_cuda_backend(int threads);  // throws BackendUnavailable when not built
 bool cuda_device_present();

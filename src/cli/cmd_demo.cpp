@@ -86,12 +86,7 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
   const auto report = report::write_report(rq.out_path, dir / "report", {model_path});
   if (g.json) {
     JsonObject j = analysis_json(run);
-    JsonObject optimum;
-    if (opt.found)
-      optimum.num("anterior_deg", opt.anterior_deg)
-          .num("lateral_deg", opt.lateral_deg)
-          .num("peak_pressure_mpa", opt.peak_pressure_mpa)
-          .num("lce_deg", opt.lce_deg);
+    const JsonObject optimum = optimum_json(opt);
     j.num("lce_deg_measured", cov.lce_deg)
         .num("lce_deg_phantom", truth.lce_deg)
         .integer("poses", static_cast<long long>(sw.poses))

@@ -70,12 +70,7 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
   const bool base_ok = baseline.status == SolveStatus::ok;
   const double base_peak = base_ok ? baseline.peak_pressure_mpa : nan;
   const double reduction = res.reduction_pct;
-  JsonObject optimum;
-  if (opt.found)
-    optimum.num("anterior_deg", opt.anterior_deg)
-        .num("lateral_deg", opt.lateral_deg)
-        .num("peak_pressure_mpa", opt.peak_pressure_mpa)
-        .num("lce_deg", opt.lce_deg);
+  const JsonObject optimum = optimum_json(opt);
   JsonObject base = pose_json(base_peak, base_ok ? baseline.mean_pressure_mpa : nan,
                               base_ok ? baseline.contact_area_mm2 : nan, baseline_cov);
   base.str("status", to_string(baseline.status));

@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 
+#include "cli/json_writer.hpp"
 #include "cli/sweep_writer.hpp"
 #include "coxa/backend.hpp"
 #include "coxa/error.hpp"
@@ -59,6 +60,16 @@ class Progress {
 };
 
 }  // namespace
+
+JsonObject optimum_json(const SweepOptimum& opt) {
+  JsonObject j;
+  if (opt.found)
+    j.num("anterior_deg", opt.anterior_deg)
+        .num("lateral_deg", opt.lateral_deg)
+        .num("peak_pressure_mpa", opt.peak_pressure_mpa)
+        .num("lce_deg", opt.lce_deg);
+  return j;
+}
 
 SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   const Config& config = rq.config;

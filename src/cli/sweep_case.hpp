@@ -42,6 +42,10 @@ struct SweepCaseResult {
   std::vector<std::uint8_t> low_pressure_zone;    // na x nl, anterior-major
 };
 
+// The optimum as the --json summaries print it (pose, peak, LCE); empty when none was found.
+class JsonObject;
+JsonObject optimum_json(const SweepOptimum& optimum);
+
 // Throws ConfigError / InputError / IoError / BackendUnavailable; a pose that fails is recorded
 // in the file and counted, never thrown.
 SweepCaseResult run_sweep_case(const SweepCaseRequest& request);

@@ -14,10 +14,7 @@ class CpuBackend final : public Backend {
   std::string device() const override { return fmt::format("cpu ({} threads)", threads_); }
   std::vector<ContactResult> solve_batch(const JointModel& model,
                                          const std::vector<MechanicsParams>& params) override {
-    std::vector<ContactResult> out(params.size());
-    sweep::parallel_for(params.size(), threads_,
-                        [&](std::size_t i) { out[i] = solve_contact(model, params[i]); });
-    return out;
+    return solve_batch_on_host(model, params, threads_);
   }
   void sweep(const SweepRequest& request, const ChunkConsumer& consume,
              const ProgressCallback& progress) override {
@@ -30,6 +27,15 @@ class CpuBackend final : public Backend {
   int threads_;
 };
 }  // namespace
+
+std::vector<ContactResult> solve_batch_on_host(const JointModel& model,
+                                               const std::vector<MechanicsParams>& params,
+                                               int threads) {
+  std::vector<ContactResult> out(params.size());
+  sweep::parallel_for(params.size(), threads,
+                      [&](std::size_t i) { out[i] = solve_contact(model, params[i]); });
+  return out;
+}
 
 std::unique_ptr<Backend> make_cpu_backend(int threads) {
   return std::make_unique<CpuBackend>(threads);
