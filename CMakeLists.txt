@@ -15,7 +15,7 @@ endif()
 
 option(COXA_BUILD_TESTS "Build the test suite" ON)
 option(COXA_BUILD_BENCH "Build the benchmarks" ON)
-option(COXA_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
+option(COXA_NATIVE "Optimise for the build machine's CPU (-march=native); OFF for binaries that must run on other CPUs" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)

@@ -116,7 +116,7 @@ int main(int argc, char** argv) {
     }
     double kernel_ms = 1e300, device_bytes = 0;
     std::string variants;
-    for (int variant : {4, 2, 3}) {
+    for (int variant : {4, 2, 6, 3}) {
       coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, variant);
       double best = 1e300;
       for (int rep = 0; rep < 3; ++rep) {

@@ -57,11 +57,11 @@ void BM_Sweep(benchmark::State& state) {
 
 BENCHMARK(BM_Sweep)
     ->Args({13, 0, 1, 8})    // smoke: 1k triangles
-    ->Args({58, 0, 1, 16})   // 20k triangles, batched, 1 thread
-    ->Args({58, 2, 1, 16})   // 20k triangles, fused, 1 thread
+    ->Args({58, 0, 1, 32})   // 20k triangles, batched, 1 thread
+    ->Args({58, 2, 1, 32})   // 20k triangles, fused, 1 thread
     ->Args({58, 1, 1, 4})    // 20k triangles, direct, 1 thread
-    ->Args({58, 0, 2, 16})   // batched, 2 threads
-    ->Args({58, 2, 2, 16})   // fused, 2 threads
+    ->Args({58, 0, 2, 32})   // batched, 2 threads
+    ->Args({58, 2, 2, 32})   // fused, 2 threads
     ->Args({58, 1, 2, 6})    // direct, 2 threads
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();  // wall time: the work runs on worker threads

@@ -122,6 +122,66 @@ tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, in
   totals[q] = t;
 }
 
+
+// The active-set passes with the block's poses in lockstep: every pass walks the table in
+// tiles of kStrainTile rows that the block loads into shared memory together (coalesced),
+// and each thread runs the shared step functions (detail::loop_*) of its pose on the tile.
+// A pose that has finished keeps helping to load until the block's last pose is done.
+constexpr int kStrainTile = 256;  // rows per tile (a multiple of 32): 12 KB of strain rows
+
+__device__ detail::PoseTablesView strain_tile(const detail::PoseTablesView& v, double* b_tile, int t0,
+                                              int rows) {
+  __syncthreads();  // the previous tile is consumed
+  for (int i = threadIdx.x; i < rows * 6; i += blockDim.x) b_tile[i] = v.b_normal[t0 * 6LL + i];
+  __syncthreads();
+  detail::PoseTablesView t = v;
+  t.b_normal = b_tile - t0 * 6LL;
+  return t;
+}
+
+__global__ void __launch_bounds__(128, 4)
+lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
+                     std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
+                     float* __restrict__ fields) {
+  __shared__ double b_tile[kStrainTile * 6];
+  const int q = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool live = q < count;
+  const double* p = poses + static_cast<long long>(live ? q : 0) * kPoseDoubles;
+  const detail::PoseFrame f = detail::make_pose_frame(v, p, p + 9);
+  const long long words = detail::bit_words(v.n);
+  const detail::PoseBits b{bits + q, bits + words * count + q, bits + 2 * words * count + q, count};
+  detail::PoseSums sums;
+  tiled_pose_weights(v, f, b, sums, live);
+  detail::PoseLoop L;
+  detail::loop_begin(v, f, sums, live, L);
+  while (__syncthreads_or(L.running)) {
+    const bool go = L.running && detail::loop_solve(v, f, sums, L);
+    for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
+      const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
+      const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
+      if (go) detail::loop_scale(t, b, L, t0, t0 + rows, nullptr, nullptr);
+    }
+    if (go) detail::loop_decide_begin(v, sums, L);
+    for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
+      const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
+      const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
+      if (go) detail::loop_decide(t, b, L, t0, t0 + rows, nullptr, nullptr);
+    }
+    if (go) detail::loop_update(v, f, b, sums, L, nullptr);
+  }
+  detail::PoseTotals out;
+  if (live) detail::loop_end(v, L, out);
+  const bool ok = live && out.status == detail::kPoseOk;
+  float* field = ok && fields ? fields + static_cast<long long>(q) * v.n : nullptr;
+  for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
+    const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
+    const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
+    if (ok) detail::loop_pressures(t, f, b, L, t0, t0 + rows, nullptr, nullptr, field);
+  }
+  if (!live) return;
+  if (ok) detail::loop_totals(L, out);
+  totals[q] = out;
+}
 }  // namespace
 
 struct DeviceSweep::Impl {
@@ -240,6 +300,10 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
       break;
     case 3:
       tiled_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                              m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 6:
+      lockstep_pose_kernel<<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
                                                               m.d_bits, m.d_totals, m.d_fields);
       break;
     case 5:

@@ -16,7 +16,9 @@ inline constexpr int kPoseDoubles = 12;
 // Kernel variants (bench/RESULTS.md compares them): 1, 4, 5: the per-thread kernel with at
 // least that many resident blocks of 128 threads per SM (registers unlimited, <= 128, <= 102);
 // 2: the weights pass staged through shared memory tiles, then the same iteration;
-// 3: the tiled weights pass alone (timing only: its totals are not answers).
+// 3: the tiled weights pass alone (timing only: its totals are not answers);
+// 6: the tiled weights pass, then the active-set passes with the block's poses in lockstep
+// and every pass's strain rows staged through shared memory.
 inline constexpr int kDefaultKernelVariant = 4;
 
 class DeviceSweep {

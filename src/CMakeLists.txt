@@ -40,7 +40,12 @@ if(COXA_HAVE_MPI)
   target_link_libraries(coxa_core PRIVATE ${MPI_C_LIBRARIES})
 endif()
 if(COXA_NATIVE)
-  target_compile_options(coxa_core PUBLIC -march=native)
+  # CXX only: nvcc takes no -march (its host compiler flags go through -Xcompiler).
+  target_compile_options(coxa_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=native>)
+  # GCC 12 warns falsely inside its own AVX-512 intrinsics when Eigen uses them (GCC bug 105593).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    target_compile_options(coxa_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-maybe-uninitialized>)
+  endif()
 endif()
 
 file(GLOB COXA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

@@ -31,9 +31,9 @@ for tool in memcheck racecheck; do
   : >"$OUT/sanitizer_$tool.log"
   [ -n "${COXA_CHECK_QUICK:-}" ] || compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
     --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >"$OUT/sanitizer_$tool.log" 2>&1
-  COXA_CUDA_KERNEL_VARIANT=2 compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
+  COXA_CUDA_KERNEL_VARIANT=${COXA_CHECK_SANITIZE_VARIANT:-2} compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
     --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >>"$OUT/sanitizer_$tool.log" 2>&1
-  echo "compute-sanitizer $tool: exit $? (variants 4 and 2; $(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_$tool.log") clean summaries)"
+  echo "compute-sanitizer $tool: exit $? (variants 4 and ${COXA_CHECK_SANITIZE_VARIANT:-2}; $(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_$tool.log") clean summaries)"
   tail -3 "$OUT/sanitizer_$tool.log"
 done
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"

@@ -295,204 +295,280 @@ COXA_HD void pose_weights(const PoseTablesView& v, const PoseFrame& f, const Pos
   for (int wi = 0; wi < words; ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
 }
 
-// The active-set iteration from the sums of the candidate springs: solve, prune, re-solve,
-// until the set is stable; fills the totals and (if `field` is set, zeroed by the caller) the
-// pressure of every triangle, at field[model_index[e]]. w (if set) is the cache pose_weights
-// filled; without it weights are recomputed where needed. delta (n doubles, with w) lets a CPU
-// compute every strain once per pass in a dense loop the compiler vectorises; a GPU thread,
-// short of memory, recomputes them instead (same numbers).
-COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
-                          PoseSums& s, const double* w, PoseTotals& out, float* field,
-                          double* delta = nullptr) {
-  out = PoseTotals{};
-  if (s.active == 0) {
-    out.status = kPoseNoSprings;
-    return;
-  }
-  const int words = bit_words(v.n);
-  const int nd = v.ndof;
+// The active-set iteration, as steps so that a GPU block can run its poses in lockstep and
+// stage the tables of each pass through shared memory (kernels/sweep_device.cu); pose_iterate
+// below runs the same steps for one pose over the whole table. A pass over a range [e0, e1)
+// of rows needs e0 to be a multiple of 32 (whole bit-set words).
+struct PoseLoop {
   double load[6];
-  {
-    const double* F = v.force_n;
-    double arm[3];
-    for (int i = 0; i < 3; ++i) arm[i] = v.force_point_mm[i] - (v.center_mm[i] + f.t[i]);
-    load[0] = F[0];
-    load[1] = F[1];
-    load[2] = F[2];
-    load[3] = arm[1] * F[2] - arm[2] * F[1];
-    load[4] = arm[2] * F[0] - arm[0] * F[2];
-    load[5] = arm[0] * F[1] - arm[1] * F[0];
-  }
   std::uint64_t seen[kPoseHistory];
-  int n_seen = 0;
-  bool single = false, converged = false;
-  int status = kPoseOk, it = 0;
-  double u[6] = {0, 0, 0, 0, 0, 0}, vm[6] = {0, 0, 0, 0, 0, 0};
+  int n_seen, it, status;
+  bool single, converged, running;
+  double u[6], vm[6];
+  double scale, eps, worst;  // of the current pass
+  int changes, n_next, worst_e;
+  int ambiguous;  // springs of a boundary tie accepted as converged
+  std::uint64_t next_hash;
+  double peak, weighted, contact;  // the pressures' totals
+};
+
+COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, bool live,
+                        PoseLoop& L) {
+  const double* F = v.force_n;
+  double arm[3];
+  for (int i = 0; i < 3; ++i) arm[i] = v.force_point_mm[i] - (v.center_mm[i] + f.t[i]);
+  L.load[0] = F[0];
+  L.load[1] = F[1];
+  L.load[2] = F[2];
+  L.load[3] = arm[1] * F[2] - arm[2] * F[1];
+  L.load[4] = arm[2] * F[0] - arm[0] * F[2];
+  L.load[5] = arm[0] * F[1] - arm[1] * F[0];
+  L.n_seen = 0;
+  L.it = 0;
+  L.single = L.converged = false;
+  L.ambiguous = 0;
+  L.status = live && s.active == 0 ? kPoseNoSprings : kPoseOk;
+  L.running = live && s.active > 0;
+  for (int i = 0; i < 6; ++i) L.u[i] = L.vm[i] = 0.0;
+  L.peak = L.weighted = L.contact = 0.0;
+}
+
+// Starts pass `it`: remembers the set, checks for a zero-stiffness mode, factors and solves.
+// Returns false (and stops the loop) when the pose is finished without a new solution.
+COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, PoseLoop& L) {
+  if (++L.it > v.max_iterations) {
+    L.running = false;
+    return false;
+  }
+  bool present = false;  // seen.insert(active)
+  for (int i = 0; i < L.n_seen; ++i) present = present || L.seen[i] == s.set_hash;
+  if (!present && L.n_seen < kPoseHistory) L.seen[L.n_seen++] = s.set_hash;
   const double* r = f.r;
-  for (it = 1; it <= v.max_iterations; ++it) {
-    {  // seen.insert(active)
-      bool present = false;
-      for (int i = 0; i < n_seen; ++i) present = present || seen[i] == s.set_hash;
-      if (!present && n_seen < kPoseHistory) seen[n_seen++] = s.set_hash;
+  const int nd = v.ndof;
+  double full[36];
+  rotated_sum(s.c_move, s.c_fix, r, full);
+  double first[3];
+  for (int i = 0; i < 3; ++i)
+    first[i] = r[i * 3 + 0] * s.first_move[0] + r[i * 3 + 1] * s.first_move[1] +
+               r[i * 3 + 2] * s.first_move[2] + s.first_fix[i];
+  if (zero_mode_ratio(full, s.area, first, s.second, nd == 6) < v.zero_mode_ratio) {
+    L.status = kPoseZeroMode;
+    L.running = false;
+    return false;
+  }
+  rotated_sum(s.k_move, s.k_fix, r, full);
+  double a[36];
+  for (int i = 0; i < nd; ++i)
+    for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
+  if (!cholesky_factor(a, nd)) {
+    L.status = kPoseSingular;
+    L.running = false;
+    return false;
+  }
+  double b[6];
+  for (int i = 0; i < nd; ++i) b[i] = L.load[i];
+  cholesky_solve(a, nd, b);
+  for (int i = 0; i < 6; ++i) L.u[i] = i < nd ? b[i] : 0.0;
+  for (int i = 0; i < 3; ++i) {
+    L.vm[i] = r[0 * 3 + i] * L.u[0] + r[1 * 3 + i] * L.u[1] + r[2 * 3 + i] * L.u[2];
+    L.vm[3 + i] = r[0 * 3 + i] * L.u[3] + r[1 * 3 + i] * L.u[4] + r[2 * 3 + i] * L.u[5];
+  }
+  L.scale = 0.0;
+  return true;
+}
+
+// Pass 1 over rows [e0, e1): the largest |strain| of the candidates (the tolerance is relative
+// to it). With w and delta (a CPU), every strain is computed once in a dense loop and kept.
+COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
+                        const double* w, double* delta) {
+  double scale = L.scale;
+  if (delta && w) {
+    for (int e = e0; e < e1; ++e) {
+      const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? L.vm : L.u);
+      delta[e] = d;
+      scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
     }
-    double full[36];
-    rotated_sum(s.c_move, s.c_fix, r, full);
-    double first[3];
-    for (int i = 0; i < 3; ++i)
-      first[i] = r[i * 3 + 0] * s.first_move[0] + r[i * 3 + 1] * s.first_move[1] +
-                 r[i * 3 + 2] * s.first_move[2] + s.first_fix[i];
-    if (zero_mode_ratio(full, s.area, first, s.second, nd == 6) < v.zero_mode_ratio) {
-      status = kPoseZeroMode;
-      break;
-    }
-    rotated_sum(s.k_move, s.k_fix, r, full);
-    double a[36];
-    for (int i = 0; i < nd; ++i)
-      for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
-    if (!cholesky_factor(a, nd)) {
-      status = kPoseSingular;
-      break;
-    }
-    double b[6];
-    for (int i = 0; i < nd; ++i) b[i] = load[i];
-    cholesky_solve(a, nd, b);
-    for (int i = 0; i < 6; ++i) u[i] = i < nd ? b[i] : 0.0;
-    for (int i = 0; i < 3; ++i) {
-      vm[i] = r[0 * 3 + i] * u[0] + r[1 * 3 + i] * u[1] + r[2 * 3 + i] * u[2];
-      vm[3 + i] = r[0 * 3 + i] * u[3] + r[1 * 3 + i] * u[4] + r[2 * 3 + i] * u[5];
-    }
-    // Pass 1: the scale of the strains (the tolerance is relative to it).
-    double scale = 0.0;
-    if (delta && w) {
-      for (int e = 0; e < v.n; ++e) {
-        const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? vm : u);
-        delta[e] = d;
-        scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
-      }
-    } else {
-      // Dense over each word, in the same order on every GPU thread, so the table reads of a
-      // warp's 32 poses are one broadcast instead of 32 scattered rows.
-      for (int wi = 0; wi < words; ++wi) {
-        const std::uint32_t c = bits.candidate[wi * bits.stride];
-        if (!c) continue;
-        const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
-        for (int e = e0; e < e1; ++e)
-          if ((c >> (e - e0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
-      }
-    }
-    const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
-    const double eps = tol * scale;
-    // Pass 2: the next set, what changes, the largest change.
-    int changes = 0, n_next = 0, worst_e = -1;
-    double worst = -1.0;
-    std::uint64_t next_hash = s.set_hash;
-    for (int wi = 0; wi < words; ++wi) {
+  } else {
+    // Dense over each word, in the same order on every GPU thread, so the table reads of a
+    // warp's 32 poses are one broadcast instead of 32 scattered rows.
+    for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
       const std::uint32_t c = bits.candidate[wi * bits.stride];
-      if (!c) {
-        bits.next[wi * bits.stride] = 0u;
-        continue;
-      }
-      const std::uint32_t act = bits.active[wi * bits.stride];
-      // Branch-free over the word: kept = (d > eps) or (active and d >= -eps).
-      std::uint32_t above = 0, holds = 0;
-      const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
-      for (int e = e0; e < e1; ++e) {
-        const double d = delta && w ? delta[e] : ((c >> (e - e0)) & 1u) ? normal_delta(v, e, u, vm) : 0.0;
-        above |= static_cast<std::uint32_t>(d > eps) << (e - e0);
-        holds |= static_cast<std::uint32_t>(d >= -eps) << (e - e0);
-      }
-      const std::uint32_t nx = (above | (act & holds)) & c;
-      std::uint32_t diff = nx ^ act;
-      while (diff) {
-        const int e = e0 + lowest_bit(diff);
-        diff &= diff - 1;
-        const double d = delta && w ? delta[e] : normal_delta(v, e, u, vm);
-        ++changes;
-        next_hash ^= v.set_key[e];
-        if (fabs(d) > worst) {
-          worst = fabs(d);
-          worst_e = e;
-        }
-      }
-      n_next += bit_count(nx);
-      bits.next[wi * bits.stride] = nx;
-    }
-    // After a cycle, change one spring per pass: the next set is the current one with the
-    // largest offender flipped.
-    auto flip_worst_only = [&]() {
-      for (int wi = 0; wi < words; ++wi) bits.next[wi * bits.stride] = bits.active[wi * bits.stride];
-      const int wi = worst_e / 32, bit = worst_e % 32;
-      const std::uint32_t act = bits.active[wi * bits.stride];
-      bits.next[wi * bits.stride] = act ^ (1u << bit);
-      n_next = s.active + (((act >> bit) & 1u) ? -1 : 1);
-      next_hash = s.set_hash ^ v.set_key[worst_e];
-      changes = 1;
-    };
-    if (single && changes > 0) flip_worst_only();
-    if (n_next == 0) {
-      status = kPoseNoContact;
-      break;
-    }
-    if (changes == 0) {
-      converged = true;
-      break;
-    }
-    bool seen_next = false;
-    for (int i = 0; i < n_seen; ++i) seen_next = seen_next || seen[i] == next_hash;
-    if (seen_next) {
-      if (worst <= kAmbiguousFraction * scale) {
-        out.ambiguous_springs = changes;
-        converged = true;
-        break;
-      }
-      if (single) {
-        status = kPoseCycling;
-        break;
-      }
-      single = true;
-      n_seen = 1;
-      seen[0] = s.set_hash;
-      flip_worst_only();
-    }
-    // Update the sums by the springs that changed (the seed's subtract-K_e update).
-    for (int wi = 0; wi < words; ++wi) {
-      const std::uint32_t act = bits.active[wi * bits.stride];
-      const std::uint32_t nx = bits.next[wi * bits.stride];
-      std::uint32_t diff = act ^ nx;
-      while (diff) {
-        const int bit = lowest_bit(diff);
-        diff &= diff - 1;
-        const int e = wi * 32 + bit;
-        const double sign = ((nx >> bit) & 1u) ? 1.0 : -1.0;
-        const double we = w ? w[e] : triangle_weight(v, f, e);
-        add_stiffness(v, e, sign * we, s);
-        add_moments(v, e, sign, s);
-      }
-      bits.active[wi * bits.stride] = nx;
+      if (!c) continue;
+      const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
+      for (int e = b0; e < b1; ++e)
+        if ((c >> (e - b0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, L.u, L.vm)));
     }
   }
-  out.iterations = it < v.max_iterations ? it : v.max_iterations;
-  if (status == kPoseOk && !converged) status = kPoseNotConverged;
-  out.status = status;
-  if (status != kPoseOk) return;
-  double peak = 0.0, weighted = 0.0, contact = 0.0;
+  L.scale = scale;
+}
+
+COXA_HD void loop_decide_begin(const PoseTablesView& v, const PoseSums& s, PoseLoop& L) {
+  const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
+  L.eps = tol * L.scale;
+  L.changes = L.n_next = 0;
+  L.worst_e = -1;
+  L.worst = -1.0;
+  L.next_hash = s.set_hash;
+}
+
+// Pass 2 over rows [e0, e1): the next set, what changes, the largest change.
+COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
+                         const double* w, const double* delta) {
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
+    const std::uint32_t c = bits.candidate[wi * bits.stride];
+    if (!c) {
+      bits.next[wi * bits.stride] = 0u;
+      continue;
+    }
+    const std::uint32_t act = bits.active[wi * bits.stride];
+    // Branch-free over the word: kept = (d > eps) or (active and d >= -eps).
+    std::uint32_t above = 0, holds = 0;
+    const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
+    for (int e = b0; e < b1; ++e) {
+      const double d = delta && w ? delta[e] : ((c >> (e - b0)) & 1u) ? normal_delta(v, e, L.u, L.vm) : 0.0;
+      above |= static_cast<std::uint32_t>(d > L.eps) << (e - b0);
+      holds |= static_cast<std::uint32_t>(d >= -L.eps) << (e - b0);
+    }
+    const std::uint32_t nx = (above | (act & holds)) & c;
+    std::uint32_t diff = nx ^ act;
+    while (diff) {
+      const int e = b0 + lowest_bit(diff);
+      diff &= diff - 1;
+      const double d = delta && w ? delta[e] : normal_delta(v, e, L.u, L.vm);
+      ++L.changes;
+      L.next_hash ^= v.set_key[e];
+      if (fabs(d) > L.worst) {
+        L.worst = fabs(d);
+        L.worst_e = e;
+      }
+    }
+    L.n_next += bit_count(nx);
+    bits.next[wi * bits.stride] = nx;
+  }
+}
+
+// After a cycle, change one spring per pass: the next set is the current one with the largest
+// offender flipped.
+COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, const PoseSums& s, PoseLoop& L) {
+  const int words = bit_words(v.n);
+  for (int wi = 0; wi < words; ++wi) bits.next[wi * bits.stride] = bits.active[wi * bits.stride];
+  const int wi = L.worst_e / 32, bit = L.worst_e % 32;
+  const std::uint32_t act = bits.active[wi * bits.stride];
+  bits.next[wi * bits.stride] = act ^ (1u << bit);
+  L.n_next = s.active + (((act >> bit) & 1u) ? -1 : 1);
+  L.next_hash = s.set_hash ^ v.set_key[L.worst_e];
+  L.changes = 1;
+}
+
+// Ends pass `it` as solve_contact does (no contact, converged, boundary tie, cycle, single-
+// change fallback), then moves the sums to the next set. Returns whether the loop goes on.
+COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
+                         PoseLoop& L, const double* w) {
+  if (L.single && L.changes > 0) flip_worst_only(v, bits, s, L);
+  if (L.n_next == 0) {
+    L.status = kPoseNoContact;
+    L.running = false;
+    return false;
+  }
+  if (L.changes == 0) {
+    L.converged = true;
+    L.running = false;
+    return false;
+  }
+  bool seen_next = false;
+  for (int i = 0; i < L.n_seen; ++i) seen_next = seen_next || L.seen[i] == L.next_hash;
+  if (seen_next) {
+    if (L.worst <= kAmbiguousFraction * L.scale) {
+      L.converged = true;
+      L.running = false;
+      L.ambiguous = L.changes;
+      return false;
+    }
+    if (L.single) {
+      L.status = kPoseCycling;
+      L.running = false;
+      return false;
+    }
+    L.single = true;
+    L.n_seen = 1;
+    L.seen[0] = s.set_hash;
+    flip_worst_only(v, bits, s, L);
+  }
+  // Update the sums by the springs that changed (the seed's subtract-K_e update).
+  const int words = bit_words(v.n);
   for (int wi = 0; wi < words; ++wi) {
     const std::uint32_t act = bits.active[wi * bits.stride];
-    if (!act) continue;
-    const int e0 = wi * 32, e1 = e0 + 32 < v.n ? e0 + 32 : v.n;
-    for (int e = e0; e < e1; ++e) {  // dense, as in pass 1
-      if (!((act >> (e - e0)) & 1u)) continue;
+    const std::uint32_t nx = bits.next[wi * bits.stride];
+    std::uint32_t diff = act ^ nx;
+    while (diff) {
+      const int bit = lowest_bit(diff);
+      diff &= diff - 1;
+      const int e = wi * 32 + bit;
+      const double sign = ((nx >> bit) & 1u) ? 1.0 : -1.0;
       const double we = w ? w[e] : triangle_weight(v, f, e);
-      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, u, vm));
-      peak = max_of(peak, pr);
-      weighted += pr * v.area_mm2[e];
-      contact += v.area_mm2[e];
+      add_stiffness(v, e, sign * we, s);
+      add_moments(v, e, sign, s);
+    }
+    bits.active[wi * bits.stride] = nx;
+  }
+  return true;
+}
+
+COXA_HD void loop_end(const PoseTablesView& v, PoseLoop& L, PoseTotals& out) {
+  out = PoseTotals{};
+  out.iterations = L.it < v.max_iterations ? L.it : v.max_iterations;
+  if (L.status == kPoseOk && !L.converged) L.status = kPoseNotConverged;
+  if (L.status == kPoseNoSprings) out.iterations = 0;
+  out.status = L.status;
+  out.ambiguous_springs = L.ambiguous;
+}
+
+// The pressures of the active springs over rows [e0, e1), into the loop's totals and `field`.
+COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseLoop& L,
+                            int e0, int e1, const double* w, const double* delta, float* field) {
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
+    const std::uint32_t act = bits.active[wi * bits.stride];
+    if (!act) continue;
+    const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
+    for (int e = b0; e < b1; ++e) {  // dense, as in pass 1
+      if (!((act >> (e - b0)) & 1u)) continue;
+      const double we = w ? w[e] : triangle_weight(v, f, e);
+      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, L.u, L.vm));
+      L.peak = max_of(L.peak, pr);
+      L.weighted += pr * v.area_mm2[e];
+      L.contact += v.area_mm2[e];
       if (field) field[v.model_index ? v.model_index[e] : e] = static_cast<float>(pr);
     }
   }
-  out.peak_pressure_mpa = peak;
-  out.mean_pressure_mpa = contact > 0 ? weighted / contact : 0.0;
-  out.contact_area_mm2 = contact;
+}
+
+COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
+  out.peak_pressure_mpa = L.peak;
+  out.mean_pressure_mpa = L.contact > 0 ? L.weighted / L.contact : 0.0;
+  out.contact_area_mm2 = L.contact;
+}
+
+// The whole iteration for one pose over the whole table: solve, prune, re-solve until the set
+// is stable; fills the totals and (if `field` is set, zeroed by the caller) the pressure of
+// every triangle, at field[model_index[e]]. w (if set) is the cache pose_weights filled;
+// without it weights are recomputed where needed. delta (n doubles, with w) lets a CPU compute
+// every strain once per pass in a dense loop the compiler vectorises; a GPU thread, short of
+// memory, recomputes them instead (same numbers).
+COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
+                          PoseSums& s, const double* w, PoseTotals& out, float* field,
+                          double* delta = nullptr) {
+  PoseLoop L;
+  loop_begin(v, f, s, true, L);
+  while (L.running && loop_solve(v, f, s, L)) {
+    loop_scale(v, bits, L, 0, v.n, w, delta);
+    loop_decide_begin(v, s, L);
+    loop_decide(v, bits, L, 0, v.n, w, delta);
+    loop_update(v, f, bits, s, L, w);
+  }
+  loop_end(v, L, out);
+  if (out.status != kPoseOk) return;
+  loop_pressures(v, f, bits, L, 0, v.n, w, delta, field);
+  loop_totals(L, out);
 }
 
 }  // namespace coxa::detail
