@@ -150,8 +150,10 @@ TEST(PoseCoverage, AnteriorRotationRaisesTheAnteriorCentreEdgeAngle) {
     const Coverage cov = c.coverage->at(anterior(theta));
     EXPECT_NEAR(cov.ace_deg - base.ace_deg, theta, 1.5) << "anterior " << theta;
     // The anteverted rim crosses the coronal plane obliquely, so the LCE moves a little
-    // (second order in the rim's tilt), far less than the ACE.
-    EXPECT_LE(std::abs(cov.lce_deg - base.lce_deg), std::max(1.5, 0.3 * theta))
+    // (second order in the rim's tilt), far less than the ACE. The floor is the rim's
+    // resolution: per-pose coverage reads the label volume, one voxel (0.75 mm) at the head's
+    // radius (about 24 mm) is 1.8 deg.
+    EXPECT_LE(std::abs(cov.lce_deg - base.lce_deg), std::max(2.0, 0.3 * theta))
         << "anterior " << theta;
   }
 }
