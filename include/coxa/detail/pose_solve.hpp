@@ -382,9 +382,13 @@ COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseS
 COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
                         const double* w, double* delta) {
   double scale = L.scale;
+  // Local copies: the loop's stores (delta) could alias the loop state, and a GPU keeps that
+  // state in local memory; registers are what the passes should read.
+  double u[6], vm[6];
+  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
   if (delta && w) {
     for (int e = e0; e < e1; ++e) {
-      const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? L.vm : L.u);
+      const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? vm : u);
       delta[e] = d;
       scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
     }
@@ -396,7 +400,7 @@ COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop&
       if (!c) continue;
       const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
       for (int e = b0; e < b1; ++e)
-        if ((c >> (e - b0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, L.u, L.vm)));
+        if ((c >> (e - b0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
     }
   }
   L.scale = scale;
@@ -414,6 +418,9 @@ COXA_HD void loop_decide_begin(const PoseTablesView& v, const PoseSums& s, PoseL
 // Pass 2 over rows [e0, e1): the next set, what changes, the largest change.
 COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
                          const double* w, const double* delta) {
+  double u[6], vm[6];  // registers, as in loop_scale
+  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
+  const double eps = L.eps;
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t c = bits.candidate[wi * bits.stride];
     if (!c) {
@@ -425,16 +432,16 @@ COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop
     std::uint32_t above = 0, holds = 0;
     const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
     for (int e = b0; e < b1; ++e) {
-      const double d = delta && w ? delta[e] : ((c >> (e - b0)) & 1u) ? normal_delta(v, e, L.u, L.vm) : 0.0;
-      above |= static_cast<std::uint32_t>(d > L.eps) << (e - b0);
-      holds |= static_cast<std::uint32_t>(d >= -L.eps) << (e - b0);
+      const double d = delta && w ? delta[e] : ((c >> (e - b0)) & 1u) ? normal_delta(v, e, u, vm) : 0.0;
+      above |= static_cast<std::uint32_t>(d > eps) << (e - b0);
+      holds |= static_cast<std::uint32_t>(d >= -eps) << (e - b0);
     }
     const std::uint32_t nx = (above | (act & holds)) & c;
     std::uint32_t diff = nx ^ act;
     while (diff) {
       const int e = b0 + lowest_bit(diff);
       diff &= diff - 1;
-      const double d = delta && w ? delta[e] : normal_delta(v, e, L.u, L.vm);
+      const double d = delta && w ? delta[e] : normal_delta(v, e, u, vm);
       ++L.changes;
       L.next_hash ^= v.set_key[e];
       if (fabs(d) > L.worst) {
@@ -526,6 +533,8 @@ COXA_HD void loop_end(const PoseTablesView& v, PoseLoop& L, PoseTotals& out) {
 // The pressures of the active springs over rows [e0, e1), into the loop's totals and `field`.
 COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseLoop& L,
                             int e0, int e1, const double* w, const double* delta, float* field) {
+  double u[6], vm[6];  // registers, as in loop_scale
+  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t act = bits.active[wi * bits.stride];
     if (!act) continue;
@@ -533,7 +542,7 @@ COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const P
     for (int e = b0; e < b1; ++e) {  // dense, as in pass 1
       if (!((act >> (e - b0)) & 1u)) continue;
       const double we = w ? w[e] : triangle_weight(v, f, e);
-      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, L.u, L.vm));
+      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, u, vm));
       L.peak = max_of(L.peak, pr);
       L.weighted += pr * v.area_mm2[e];
       L.contact += v.area_mm2[e];
