@@ -14,6 +14,31 @@ namespace coxa::cuda {
 
 namespace {
 
+// What every pose kernel's thread starts from: its pose, its frame and its bit sets, which are
+// interleaved across poses (stride = poses) so a warp's reads of them coalesce.
+struct PoseThread {
+  int q;
+  bool live;  // q < count; the others only help a block load its tiles
+  detail::PoseFrame frame;
+  detail::PoseBits bits;
+};
+
+__device__ PoseThread pose_thread(const detail::PoseTablesView& v, const double* poses, int count,
+                                  std::uint32_t* bits) {
+  PoseThread t;
+  t.q = blockIdx.x * blockDim.x + threadIdx.x;
+  t.live = t.q < count;
+  const double* p = poses + static_cast<long long>(t.live ? t.q : 0) * kPoseDoubles;
+  t.frame = detail::make_pose_frame(v, p, p + 9);
+  const long long words = detail::bit_words(v.n);
+  t.bits = detail::PoseBits{bits + t.q, bits + words * count + t.q, bits + 2 * words * count + t.q, count};
+  return t;
+}
+
+__device__ float* pose_field(float* fields, const detail::PoseTablesView& v, int q) {
+  return fields ? fields + static_cast<long long>(q) * v.n : nullptr;
+}
+
 // One pose per thread: weights and assembly, then the active-set iteration; its bit sets
 // are interleaved across poses (stride = poses) so a warp's reads of them coalesce.
 // kMinBlocks caps the registers (65536 / (128 * kMinBlocks) per thread) to trade spills for
@@ -23,18 +48,13 @@ __global__ void __launch_bounds__(128, kMinBlocks)
 fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
                                   int count, std::uint32_t* __restrict__ bits,
                                   detail::PoseTotals* __restrict__ totals, float* __restrict__ fields) {
-  const int q = blockIdx.x * blockDim.x + threadIdx.x;
-  if (q >= count) return;
-  const double* p = poses + static_cast<long long>(q) * kPoseDoubles;
-  const detail::PoseFrame f = detail::make_pose_frame(v, p, p + 9);
-  const long long words = detail::bit_words(v.n);
-  const detail::PoseBits b{bits + q, bits + words * count + q, bits + 2 * words * count + q, count};
+  const PoseThread th = pose_thread(v, poses, count, bits);
+  if (!th.live) return;
   detail::PoseSums sums;
-  detail::pose_weights(v, f, b, true, sums, nullptr);
+  detail::pose_weights(v, th.frame, th.bits, true, sums, nullptr);
   detail::PoseTotals t;
-  detail::pose_iterate(v, f, b, sums, nullptr, t,
-                       fields ? fields + static_cast<long long>(q) * v.n : nullptr);
-  totals[q] = t;
+  detail::pose_iterate(v, th.frame, th.bits, sums, nullptr, t, pose_field(fields, v, th.q));
+  totals[th.q] = t;
 }
 
 
@@ -50,9 +70,7 @@ __device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail
   __shared__ double geo[13][kTile];
   __shared__ std::uint64_t key[kTile];
   detail::clear_sums(s);
-  const int words = detail::bit_words(v.n);
-  if (live)
-    for (int wi = 0; wi < words; ++wi) bits.candidate[wi * bits.stride] = 0u;
+  if (live) detail::clear_candidates(v, bits);
   const double* src[13] = {v.ox, v.oy, v.oz, v.nx, v.ny, v.nz, v.cx, v.cy, v.cz,
                            v.area_mm2, v.thickness_mm, v.radial0_mm, v.facing0};
   for (int t0 = 0; t0 < v.n; t0 += kTile) {
@@ -80,18 +98,9 @@ __device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail
     t.radial0_mm = geo[11] - t0;
     t.facing0 = geo[12] - t0;
     t.set_key = key - t0;
-    const int t1 = t0 + rows;
-    const int m_end = t1 < v.n_moving ? t1 : v.n_moving;
-    if (t0 < m_end)
-      detail::group_weights<true>(t, f.head_moving, t0, m_end, s.k_move, s.c_move, s.first_move, s,
-                                  bits.candidate, bits.stride, nullptr);
-    const int f_begin = t0 > v.n_moving ? t0 : v.n_moving;
-    if (f_begin < t1)
-      detail::group_weights<true>(t, f.head_fixed, f_begin, t1, s.k_fix, s.c_fix, s.first_fix, s,
-                                  bits.candidate, bits.stride, nullptr);
+    detail::weights_over<true>(t, f, bits, s, t0, t0 + rows, nullptr);
   }
-  if (live)
-    for (int wi = 0; wi < words; ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
+  if (live) detail::activate_candidates(v, bits);
 }
 
 // kMode 0: tiled weights then the iteration (the production variant); 1: weights only (to
@@ -101,25 +110,19 @@ __global__ void __launch_bounds__(128, 4)
 tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                   std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                   float* __restrict__ fields) {
-  const int q = blockIdx.x * blockDim.x + threadIdx.x;
-  const bool live = q < count;  // every thread of the block helps load the tiles
-  const double* p = poses + static_cast<long long>(live ? q : 0) * kPoseDoubles;
-  const detail::PoseFrame f = detail::make_pose_frame(v, p, p + 9);
-  const long long words = detail::bit_words(v.n);
-  const detail::PoseBits b{bits + q, bits + words * count + q, bits + 2 * words * count + q, count};
+  const PoseThread th = pose_thread(v, poses, count, bits);  // all threads load the tiles
   detail::PoseSums sums;
-  tiled_pose_weights(v, f, b, sums, live);
-  if (!live) return;
+  tiled_pose_weights(v, th.frame, th.bits, sums, th.live);
+  if (!th.live) return;
   detail::PoseTotals t;
   if (kMode == 0) {
-    detail::pose_iterate(v, f, b, sums, nullptr, t,
-                         fields ? fields + static_cast<long long>(q) * v.n : nullptr);
+    detail::pose_iterate(v, th.frame, th.bits, sums, nullptr, t, pose_field(fields, v, th.q));
   } else {
     t.status = detail::kPoseOk;
     t.peak_pressure_mpa = sums.k_move[0] + sums.k_fix[0];
     t.contact_area_mm2 = sums.area;
   }
-  totals[q] = t;
+  totals[th.q] = t;
 }
 
 
@@ -139,48 +142,48 @@ __device__ detail::PoseTablesView strain_tile(const detail::PoseTablesView& v, d
   return t;
 }
 
+// Every block thread calls fn(tile view, first row, end row) for each tile in turn.
+template <class Fn>
+__device__ void for_each_strain_tile(const detail::PoseTablesView& v, double* b_tile, Fn fn) {
+  for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
+    const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
+    fn(strain_tile(v, b_tile, t0, rows), t0, t0 + rows);
+  }
+}
+
 __global__ void __launch_bounds__(128, 4)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
   __shared__ double b_tile[kStrainTile * 6];
-  const int q = blockIdx.x * blockDim.x + threadIdx.x;
-  const bool live = q < count;
-  const double* p = poses + static_cast<long long>(live ? q : 0) * kPoseDoubles;
-  const detail::PoseFrame f = detail::make_pose_frame(v, p, p + 9);
-  const long long words = detail::bit_words(v.n);
-  const detail::PoseBits b{bits + q, bits + words * count + q, bits + 2 * words * count + q, count};
+  const PoseThread th = pose_thread(v, poses, count, bits);
+  const detail::PoseFrame& f = th.frame;
+  const detail::PoseBits& b = th.bits;
   detail::PoseSums sums;
-  tiled_pose_weights(v, f, b, sums, live);
+  tiled_pose_weights(v, f, b, sums, th.live);
   detail::PoseLoop L;
-  detail::loop_begin(v, f, sums, live, L);
+  detail::loop_begin(v, f, sums, th.live, L);
   while (__syncthreads_or(L.running)) {
     const bool go = L.running && detail::loop_solve(v, f, sums, L);
-    for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
-      const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
-      const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
-      if (go) detail::loop_scale(t, b, L, t0, t0 + rows, nullptr, nullptr);
-    }
+    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+      if (go) detail::loop_scale(t, b, L, e0, e1, nullptr, nullptr);
+    });
     if (go) detail::loop_decide_begin(v, sums, L);
-    for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
-      const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
-      const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
-      if (go) detail::loop_decide(t, b, L, t0, t0 + rows, nullptr, nullptr);
-    }
+    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+      if (go) detail::loop_decide(t, b, L, e0, e1, nullptr, nullptr);
+    });
     if (go) detail::loop_update(v, f, b, sums, L, nullptr);
   }
   detail::PoseTotals out;
-  if (live) detail::loop_end(v, L, out);
-  const bool ok = live && out.status == detail::kPoseOk;
-  float* field = ok && fields ? fields + static_cast<long long>(q) * v.n : nullptr;
-  for (int t0 = 0; t0 < v.n; t0 += kStrainTile) {
-    const int rows = v.n - t0 < kStrainTile ? v.n - t0 : kStrainTile;
-    const detail::PoseTablesView t = strain_tile(v, b_tile, t0, rows);
-    if (ok) detail::loop_pressures(t, f, b, L, t0, t0 + rows, nullptr, nullptr, field);
-  }
-  if (!live) return;
+  if (th.live) detail::loop_end(v, L, out);
+  const bool ok = th.live && out.status == detail::kPoseOk;
+  float* field = ok ? pose_field(fields, v, th.q) : nullptr;
+  for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+    if (ok) detail::loop_pressures(t, f, b, L, e0, e1, nullptr, nullptr, field);
+  });
+  if (!th.live) return;
   if (ok) detail::loop_totals(L, out);
-  totals[q] = out;
+  totals[th.q] = out;
 }
 }  // namespace
 

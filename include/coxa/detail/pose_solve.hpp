@@ -272,6 +272,30 @@ COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, in
   s.set_hash ^= hash;
 }
 
+// Weights (and, with kAssemble, the stiffness sums) of rows [e0, e1), each group against the
+// head centre in its own frame. A GPU block calls it once per shared-memory tile with a view
+// that points into the tile; pose_weights calls it once for the whole table.
+template <bool kAssemble>
+COXA_HD void weights_over(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
+                          PoseSums& s, int e0, int e1, double* w_out) {
+  const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
+  if (e0 < m_end)
+    group_weights<kAssemble>(v, f.head_moving, e0, m_end, s.k_move, s.c_move, s.first_move, s,
+                             bits.candidate, bits.stride, w_out);
+  const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
+  if (f_begin < e1)
+    group_weights<kAssemble>(v, f.head_fixed, f_begin, e1, s.k_fix, s.c_fix, s.first_fix, s,
+                             bits.candidate, bits.stride, w_out);
+}
+
+// Before the weights pass: no candidate yet. After it: every candidate starts active.
+COXA_HD void clear_candidates(const PoseTablesView& v, const PoseBits& bits) {
+  for (int wi = 0; wi < bit_words(v.n); ++wi) bits.candidate[wi * bits.stride] = 0u;
+}
+COXA_HD void activate_candidates(const PoseTablesView& v, const PoseBits& bits) {
+  for (int wi = 0; wi < bit_words(v.n); ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
+}
+
 // Weights of every triangle at this pose: sets the candidate and active bits and the moments
 // and hash; the stiffness sums are added here too when `assemble` (the fused path) - the
 // batched CPU path gets them from one matrix product instead. w_out (if set) receives w_e.
@@ -279,20 +303,12 @@ COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, in
 COXA_HD void pose_weights(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           bool assemble, PoseSums& s, double* w_out) {
   clear_sums(s);
-  const int words = bit_words(v.n);
-  for (int wi = 0; wi < words; ++wi) bits.candidate[wi * bits.stride] = 0u;
-  if (assemble) {
-    group_weights<true>(v, f.head_moving, 0, v.n_moving, s.k_move, s.c_move, s.first_move, s,
-                        bits.candidate, bits.stride, w_out);
-    group_weights<true>(v, f.head_fixed, v.n_moving, v.n, s.k_fix, s.c_fix, s.first_fix, s,
-                        bits.candidate, bits.stride, w_out);
-  } else {
-    group_weights<false>(v, f.head_moving, 0, v.n_moving, s.k_move, s.c_move, s.first_move, s,
-                         bits.candidate, bits.stride, w_out);
-    group_weights<false>(v, f.head_fixed, v.n_moving, v.n, s.k_fix, s.c_fix, s.first_fix, s,
-                         bits.candidate, bits.stride, w_out);
-  }
-  for (int wi = 0; wi < words; ++wi) bits.active[wi * bits.stride] = bits.candidate[wi * bits.stride];
+  clear_candidates(v, bits);
+  if (assemble)
+    weights_over<true>(v, f, bits, s, 0, v.n, w_out);
+  else
+    weights_over<false>(v, f, bits, s, 0, v.n, w_out);
+  activate_candidates(v, bits);
 }
 
 // The active-set iteration, as steps so that a GPU block can run its poses in lockstep and
@@ -525,7 +541,6 @@ COXA_HD void loop_end(const PoseTablesView& v, PoseLoop& L, PoseTotals& out) {
   out = PoseTotals{};
   out.iterations = L.it < v.max_iterations ? L.it : v.max_iterations;
   if (L.status == kPoseOk && !L.converged) L.status = kPoseNotConverged;
-  if (L.status == kPoseNoSprings) out.iterations = 0;
   out.status = L.status;
   out.ambiguous_springs = L.ambiguous;
 }
