@@ -93,14 +93,13 @@ int main(int argc, char** argv) {
     req.anterior_deg = axis(side);
     req.lateral_deg = axis(side);
     const std::size_t poses = side * side;
-    double candidates = 0, iterations = 0;
+    double iterations = 0;
     std::size_t ok = 0;
     const auto t0 = Clock::now();
     gpu->sweep(req, [&](const coxa::SweepChunk& c) {
       for (const auto& o : c.outcomes) {
         ok += o.status == coxa::SolveStatus::ok;
         iterations += o.iterations;
-        candidates += o.contact_area_mm2 == o.contact_area_mm2 ? 1 : 0;
       }
     }, {});
     const double wall = seconds_since(t0);

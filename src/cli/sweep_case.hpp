@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/json_writer.hpp"
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
 #include "coxa/coverage.hpp"
@@ -43,7 +44,6 @@ struct SweepCaseResult {
 };
 
 // The optimum as the --json summaries print it (pose, peak, LCE); empty when none was found.
-class JsonObject;
 JsonObject optimum_json(const SweepOptimum& optimum);
 
 // Throws ConfigError / InputError / IoError / BackendUnavailable; a pose that fails is recorded

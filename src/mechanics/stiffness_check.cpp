@@ -1,11 +1,9 @@
 #include "mechanics/stiffness_check.hpp"
 
-#include "coxa/detail/zero_mode_check.hpp"
-
-#include <Eigen/Dense>
 
 #include "coxa/detail/element_stiffness.hpp"
 #include "coxa/detail/packed_sym6.hpp"
+#include "coxa/detail/zero_mode_check.hpp"
 
 namespace coxa::mechanics {
 

@@ -477,7 +477,6 @@ TEST(CtIo, TruncatedDicomHeaderIsAnInputErrorAtEveryCut) {
   int refused = 0;
   for (std::size_t keep = 133; keep < std::min<std::size_t>(whole.size(), 1600); keep += 1) {
     write_bytes(folder / "IM0003.dcm", whole.substr(0, keep));
-    if (std::getenv("COXA_TEST_TRACE")) std::fprintf(stderr, "keep %zu\n", keep);
     try {
       coxa::read_ct(folder);
     } catch (const coxa::InputError& e) {

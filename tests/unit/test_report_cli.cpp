@@ -18,6 +18,7 @@
 #include "coxa/segmentation.hpp"
 #include "report/layout.hpp"
 #include "report/png.hpp"
+#include "phantom_model.hpp"
 #include "test_support.hpp"
 
 namespace coxa {
@@ -71,18 +72,8 @@ const Case& report_case() {
     s.nx = s.ny = 150;
     s.nz = 130;
     s.spacing_xy_mm = s.spacing_z_mm = 0.8;
-    const HuVolume ct = make_phantom(s);
-    SegmentationOptions so;
-    so.side = s.side;
-    const LabelVolume labels = segment_hip(ct, so);
-    const JointModel model = prepare_from_ct(ct, labels, s.side, JointSurfaceConfig{});
     k.model = k.dir / "model.h5";
-    {
-      h5::File f = h5::File::create(k.model);
-      write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
-      write_model(f, model);
-      write_labels(f, labels);
-    }
+    test::phantom_model(s, k.model);
     k.sweep = k.dir / "sweep.h5";
     k.sweep_fields = k.dir / "sweep_fields.h5";
     k.report = k.dir / "report";

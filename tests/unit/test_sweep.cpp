@@ -20,6 +20,7 @@
 #include "coxa/phantom.hpp"
 #include "coxa/segmentation.hpp"
 #include "coxa/sweep.hpp"
+#include "phantom_model.hpp"
 #include "test_support.hpp"
 
 namespace coxa {
@@ -81,18 +82,12 @@ const PhantomCase& dysplastic_phantom() {
     s.nx = s.ny = 176;
     s.nz = 150;
     s.spacing_xy_mm = s.spacing_z_mm = 0.75;
-    const HuVolume ct = make_phantom(s);
-    SegmentationOptions so;
-    so.side = s.side;
     PhantomCase p;
-    p.labels = segment_hip(ct, so);
-    p.model = prepare_from_ct(ct, p.labels, s.side, JointSurfaceConfig{});
     // One folder per process: ctest runs tests in parallel processes.
     p.file = test::scratch_dir("sweep-phantom-" + std::to_string(getpid())) / "model.h5";
-    h5::File f = h5::File::create(p.file);
-    write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
-    write_model(f, p.model);
-    write_labels(f, p.labels);
+    test::PhantomModel m = test::phantom_model(s, p.file);
+    p.model = std::move(m.model);
+    p.labels = std::move(m.labels);
     return p;
   }();
   return c;
