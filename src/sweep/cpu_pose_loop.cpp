@@ -12,14 +12,31 @@ namespace coxa {
 namespace {
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-struct PoseScratch {
-  std::vector<std::uint32_t> bits;
-  detail::PoseBits view(int n) {
-    const int words = detail::bit_words(n);
-    bits.assign(static_cast<std::size_t>(3 * words), 0u);
-    return detail::PoseBits{bits.data(), bits.data() + words, bits.data() + 2 * words, 1};
+// Per-thread buffers reused from call to call: a batch's weights are megabytes, and allocating
+// them per batch put page faults into the pose loop. Every pass writes what it reads, so they
+// need no clearing.
+struct Scratch {
+  RowMajor w;                       // at least poses x triangles
+  std::vector<std::uint32_t> bits;  // per pose: candidate, active, next words
+  std::vector<double> delta;        // one pose's strains
+  std::size_t words = 0;
+  detail::PoseBits bits_of(std::size_t q) {
+    std::uint32_t* b = bits.data() + q * 3 * words;
+    return detail::PoseBits{b, b + words, b + 2 * words, 1};
   }
 };
+
+Scratch& scratch_for(std::size_t poses, int n) {
+  thread_local Scratch s;
+  // Grow only: a batch's rows are the first rows of the buffer (row-major), so a short last
+  // batch reuses it instead of reallocating.
+  if (s.w.rows() < static_cast<Eigen::Index>(poses) || s.w.cols() != n)
+    s.w.resize(std::max<Eigen::Index>(static_cast<Eigen::Index>(poses), s.w.rows()), n);
+  s.words = static_cast<std::size_t>(detail::bit_words(n));
+  s.bits.resize(poses * 3 * s.words);
+  s.delta.resize(static_cast<std::size_t>(n));
+  return s;
+}
 }  // namespace
 
 void solve_poses_cpu(const SweepTables& t, CpuAssembly assembly, const std::vector<Pose>& poses,
@@ -34,37 +51,31 @@ void solve_poses_cpu(const SweepTables& t, CpuAssembly assembly, const std::vect
     pose_transform(poses[q], r, tr);
     frames[q] = detail::make_pose_frame(v, r, tr);
   }
-  PoseScratch scratch;
   detail::PoseTotals totals;
   if (assembly == CpuAssembly::fused) {
-    std::vector<double> w(n), delta(n);
+    Scratch& sc = scratch_for(1, t.n);
+    double* w = sc.w.data();
     for (std::size_t q = 0; q < np; ++q) {
-      const detail::PoseBits bits = scratch.view(t.n);
+      const detail::PoseBits bits = sc.bits_of(0);
       detail::PoseSums sums;
-      detail::pose_weights(v, frames[q], bits, true, sums, w.data());
-      detail::pose_iterate(v, frames[q], bits, sums, w.data(), totals, fields ? fields + q * m : nullptr,
-                           delta.data());
+      detail::pose_weights(v, frames[q], bits, true, sums, w);
+      detail::pose_iterate(v, frames[q], bits, sums, w, totals, fields ? fields + q * m : nullptr,
+                           sc.delta.data());
       outcomes[q] = outcome_from_totals(totals);
     }
     return;
   }
   // Batched: weights of all poses, then the assembly products, then the iterations.
-  RowMajor w(static_cast<Eigen::Index>(np), static_cast<Eigen::Index>(n));
+  Scratch& sc = scratch_for(np, t.n);
+  Eigen::Map<RowMajor> w(sc.w.data(), static_cast<Eigen::Index>(np), t.n);
   std::vector<detail::PoseSums> sums(np);
-  std::vector<std::uint32_t> bit_store(np * 3 * static_cast<std::size_t>(detail::bit_words(t.n)));
-  const auto words = static_cast<std::size_t>(detail::bit_words(t.n));
-  auto bits_of = [&](std::size_t q) {
-    std::uint32_t* b = bit_store.data() + q * 3 * words;
-    return detail::PoseBits{b, b + words, b + 2 * words, 1};
-  };
   for (std::size_t q = 0; q < np; ++q)
-    detail::pose_weights(v, frames[q], bits_of(q), false, sums[q], w.row(static_cast<Eigen::Index>(q)).data());
+    detail::pose_weights(v, frames[q], sc.bits_of(q), false, sums[q], w.row(static_cast<Eigen::Index>(q)).data());
   const Eigen::Map<const RowMajor> k(t.k_table.data(), static_cast<Eigen::Index>(n), 42);
   const Eigen::Index nm = t.n_moving, nf = static_cast<Eigen::Index>(n) - nm;
   RowMajor s_move = w.leftCols(nm) * k.topRows(nm);
   RowMajor s_fix;
   if (nf > 0) s_fix = w.rightCols(nf) * k.bottomRows(nf);
-  std::vector<double> delta(n);
   for (std::size_t q = 0; q < np; ++q) {
     detail::PoseSums& s = sums[q];
     const auto row = static_cast<Eigen::Index>(q);
@@ -74,8 +85,8 @@ void solve_poses_cpu(const SweepTables& t, CpuAssembly assembly, const std::vect
       s.k_fix[i] = nf > 0 ? s_fix(row, i) : 0.0;
       s.c_fix[i] = nf > 0 ? s_fix(row, 21 + i) : 0.0;
     }
-    detail::pose_iterate(v, frames[q], bits_of(q), s, w.row(row).data(), totals,
-                         fields ? fields + q * m : nullptr, delta.data());
+    detail::pose_iterate(v, frames[q], sc.bits_of(q), s, w.row(row).data(), totals,
+                         fields ? fields + q * m : nullptr, sc.delta.data());
     outcomes[q] = outcome_from_totals(totals);
   }
 }
