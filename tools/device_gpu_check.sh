@@ -4,8 +4,8 @@
 # the CUDA backend for sm_90, run the GPU tests, compute-sanitizer memcheck and racecheck on
 # the pose kernel, and the GPU sweep benchmark. Logs and JSON land in $OUT.
 # Usage (from the repository root, .device carried): tools/device_gpu_check.sh [bench args]
-# COXA_CHECK_VARIANTS="2" limits the per-variant test runs; COXA_CHECK_QUICK=1 runs the
-# sanitizers on the shared-memory variant only (the per-thread one was checked clean before).
+# COXA_CHECK_VARIANTS="2 6" picks the variants whose equivalence tests run besides the default;
+# COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant).
 set -uo pipefail
 OUT=${OUT:-/tmp/coxa-out}
 mkdir -p "$OUT"
@@ -21,20 +21,23 @@ cmake --build build/gpu -j16 --target coxa coxa_unit_tests coxa_bench_cuda_sweep
   || { grep -E "error" -A3 "$OUT/build.log" | head -60; exit 1; }
 grep -E "registers|stack frame" "$OUT/build.log" | sort -u | head -6
 echo "build: $(( $(date +%s) - t0 )) s"
+# Local-memory traffic in the pose kernels (LDL/STL in the hot loops is what to look for).
+cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >"$OUT/kernels.sass" 2>&1 && \
+  awk '/Function :/{name=$3} /LDL|STL/{n[name]++} END{for (k in n) print "local memory instructions:", n[k], k}' "$OUT/kernels.sass"
 cd build/gpu
 ./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
 for variant in ${COXA_CHECK_VARIANTS:-1 2 5}; do  # every kernel variant gives the CPU's answers
   COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
-for tool in memcheck racecheck; do
-  : >"$OUT/sanitizer_$tool.log"
-  [ -n "${COXA_CHECK_QUICK:-}" ] || compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
-    --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >"$OUT/sanitizer_$tool.log" 2>&1
-  COXA_CUDA_KERNEL_VARIANT=${COXA_CHECK_SANITIZE_VARIANT:-2} compute-sanitizer --tool $tool --error-exitcode 9 ./tests/coxa_unit_tests \
-    --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' >>"$OUT/sanitizer_$tool.log" 2>&1
-  echo "compute-sanitizer $tool: exit $? (variants 4 and ${COXA_CHECK_SANITIZE_VARIANT:-2}; $(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_$tool.log") clean summaries)"
-  tail -3 "$OUT/sanitizer_$tool.log"
+# COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants).
+for pair in ${COXA_CHECK_SANITIZE:-memcheck:4 racecheck:2 memcheck:2}; do
+  tool=${pair%%:*}; variant=${pair##*:}
+  COXA_CUDA_KERNEL_VARIANT=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
+    --error-exitcode 9 ./tests/coxa_unit_tests --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' \
+    >"$OUT/sanitizer_${tool}_$variant.log" 2>&1
+  echo "compute-sanitizer $tool variant $variant: exit $? ($(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_${tool}_$variant.log") clean summaries)"
+  tail -2 "$OUT/sanitizer_${tool}_$variant.log"
 done
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
 echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
