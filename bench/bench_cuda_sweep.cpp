@@ -47,7 +47,17 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> sizes = {100, 1000, 10000, 100000, 1000000};
   int rings = 58;
   std::size_t cpu_poses = 4096;
+  std::vector<int> variants_run = {4, 6, 7, 8, 3};
   for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--variants")) {  // a comma-separated list
+      variants_run.clear();
+      for (const char* p = argv[i + 1]; *p;) {
+        char* end = nullptr;
+        variants_run.push_back(static_cast<int>(std::strtol(p, &end, 10)));
+        if (end == p) break;
+        p = *end == ',' ? end + 1 : end;
+      }
+    }
     if (!std::strcmp(argv[i], "--rings")) rings = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--cpu-poses")) cpu_poses = std::strtoull(argv[i + 1], nullptr, 10);
     if (!std::strcmp(argv[i], "--poses")) {  // a comma-separated list
@@ -113,15 +123,21 @@ int main(int argc, char** argv) {
       p.lateral_deg = req.lateral_deg[i % side];
       coxa::pose_transform(p, buf.data() + i * coxa::cuda::kPoseDoubles, buf.data() + i * coxa::cuda::kPoseDoubles + 9);
     }
-    double kernel_ms = 1e300, device_bytes = 0;
+    double kernel_ms = 1e300, device_bytes = 0, rescans = 0, reverts = 0;
     std::string variants;
-    for (int variant : {4, 2, 6, 3}) {
+    for (int variant : variants_run) {
       coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, variant);
       double best = 1e300;
       for (int rep = 0; rep < 3; ++rep) {
         dev.launch(buf.data(), poses);
         dev.wait();
         best = std::min(best, dev.kernel_ms());
+      }
+      if (variant == 7) {  // how often the one-scan passes needed a second decision
+        for (std::size_t i = 0; i < poses; ++i) {
+          rescans += dev.totals()[i].rescans;
+          reverts += dev.totals()[i].reverts;
+        }
       }
       if (variant == coxa::cuda::kDefaultKernelVariant) {
         kernel_ms = best;
@@ -148,10 +164,11 @@ int main(int argc, char** argv) {
                   "%s    {\"poses\": %zu, \"ok\": %zu, \"mean_iterations\": %.3f, \"mean_candidates\": %.0f, "
                   "\"end_to_end_s\": %.6f, \"pose_solves_per_s\": %.1f, \"kernel_ms\": %.4f, "
                   "\"kernel_pose_solves_per_s\": %.1f, \"device_mib\": %.1f, \"fp64_fraction_of_peak\": %.4f, "
-                  "\"kernel_variants\": {%s}}",
+                  "\"scan_rescans_per_pose\": %.4f, \"scan_reverts_per_pose\": %.4f, \"kernel_variants\": {%s}}",
                   rows.empty() ? "" : ",\n", poses, ok, mean_it, cand, wall,
                   static_cast<double>(poses) / wall, kernel_ms, static_cast<double>(poses) / (kernel_ms * 1e-3),
-                  device_bytes / (1 << 20), flops / (kernel_ms * 1e-3) / fp64_peak, variants.c_str());
+                  device_bytes / (1 << 20), flops / (kernel_ms * 1e-3) / fp64_peak,
+                  rescans / static_cast<double>(poses), reverts / static_cast<double>(poses), variants.c_str());
     rows += row;
     std::fprintf(stderr, "%s\n", row);
   }

@@ -64,11 +64,20 @@ fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
 // through a PoseTablesView that points there. Everything else is the shared per-pose code.
 constexpr int kTile = 64;  // rows per tile: a multiple of 32 (whole bit-set words)
 
+// One tile of the weights pass in shared memory: the stiffness rows (Khat and Kcheck), the
+// geometry columns, the set keys.
+struct WeightsTile {
+  double k[kTile * 42];
+  double geo[13][kTile];
+  std::uint64_t key[kTile];
+};
+
 __device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
-                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live) {
-  __shared__ double k_tile[kTile * 42];
-  __shared__ double geo[13][kTile];
-  __shared__ std::uint64_t key[kTile];
+                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live,
+                                   WeightsTile& tile) {
+  double* k_tile = tile.k;
+  double(*geo)[kTile] = tile.geo;
+  std::uint64_t* key = tile.key;
   detail::clear_sums(s);
   if (live) detail::clear_candidates(v, bits);
   const double* src[13] = {v.ox, v.oy, v.oz, v.nx, v.ny, v.nz, v.cx, v.cy, v.cz,
@@ -110,9 +119,10 @@ __global__ void __launch_bounds__(128, 4)
 tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                   std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                   float* __restrict__ fields) {
+  __shared__ WeightsTile tile;
   const PoseThread th = pose_thread(v, poses, count, bits);  // all threads load the tiles
   detail::PoseSums sums;
-  tiled_pose_weights(v, th.frame, th.bits, sums, th.live);
+  tiled_pose_weights(v, th.frame, th.bits, sums, th.live, tile);
   if (!th.live) return;
   detail::PoseTotals t;
   if (kMode == 0) {
@@ -130,7 +140,7 @@ tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, in
 // tiles of kStrainTile rows that the block loads into shared memory together (coalesced),
 // and each thread runs the shared step functions (detail::loop_*) of its pose on the tile.
 // A pose that has finished keeps helping to load until the block's last pose is done.
-constexpr int kStrainTile = 256;  // rows per tile (a multiple of 32): 12 KB of strain rows
+constexpr int kStrainTile = detail::kStrainTileRows;  // 12 KB of strain rows per tile
 
 __device__ detail::PoseTablesView strain_tile(const detail::PoseTablesView& v, double* b_tile, int t0,
                                               int rows) {
@@ -151,27 +161,51 @@ __device__ void for_each_strain_tile(const detail::PoseTablesView& v, double* b_
   }
 }
 
-__global__ void __launch_bounds__(128, 4)
+// kScan: decide each pass in one scan (detail::loop_scan), the block running the exact
+// decision pass only when one of its poses has a strain within the tolerance of zero (the
+// production variant, 7); without it, the scale and decision passes of pose_iterate's cached
+// path (variant 6, kept to measure what the scan saves).
+// kMinBlocks: resident blocks of 128 threads per SM the registers are capped for (4: 128 per
+// thread; 6: 80). The weights tile and the strain tile share one block of shared memory.
+union LockstepShared {
+  WeightsTile weights;
+  double b[kStrainTile * 6];
+};
+
+template <bool kScan, int kMinBlocks>
+__global__ void __launch_bounds__(128, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
-  __shared__ double b_tile[kStrainTile * 6];
+  __shared__ __align__(16) LockstepShared smem;
+  double* b_tile = smem.b;
   const PoseThread th = pose_thread(v, poses, count, bits);
   const detail::PoseFrame& f = th.frame;
   const detail::PoseBits& b = th.bits;
   detail::PoseSums sums;
-  tiled_pose_weights(v, f, b, sums, th.live);
+  tiled_pose_weights(v, f, b, sums, th.live, smem.weights);
   detail::PoseLoop L;
   detail::loop_begin(v, f, sums, th.live, L);
   while (__syncthreads_or(L.running)) {
     const bool go = L.running && detail::loop_solve(v, f, sums, L);
-    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
-      if (go) detail::loop_scale(t, b, L, e0, e1, nullptr, nullptr);
-    });
-    if (go) detail::loop_decide_begin(v, sums, L);
-    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
-      if (go) detail::loop_decide(t, b, L, e0, e1, nullptr, nullptr);
-    });
+    bool decide = go;
+    if (kScan) {
+      if (go) detail::loop_scan_begin(v, sums, L);
+      for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+        if (go) detail::loop_scan(t, b, L, e0, e1);
+      });
+      decide = go && !detail::loop_scan_finish(v, b, L);
+    } else {
+      for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+        if (go) detail::loop_scale(t, b, L, e0, e1, nullptr, nullptr);
+      });
+    }
+    if (__syncthreads_or(decide)) {
+      if (decide) detail::loop_decide_begin(v, sums, L);
+      for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+        if (decide) detail::loop_decide(t, b, L, e0, e1, nullptr, nullptr);
+      });
+    }
     if (go) detail::loop_update(v, f, b, sums, L, nullptr);
   }
   detail::PoseTotals out;
@@ -306,8 +340,16 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
                                                               m.d_bits, m.d_totals, m.d_fields);
       break;
     case 6:
-      lockstep_pose_kernel<<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
+      lockstep_pose_kernel<false, 4><<<blocks, kThreads, 0, m.stream>>>(
+          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 7:
+      lockstep_pose_kernel<true, 4><<<blocks, kThreads, 0, m.stream>>>(
+          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 8:
+      lockstep_pose_kernel<true, 6><<<blocks, kThreads, 0, m.stream>>>(
+          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 5:
       fused_pose_kernel<5><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),

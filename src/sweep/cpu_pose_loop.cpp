@@ -1,7 +1,8 @@
 // solve_poses_cpu (include/coxa/sweep_tables.hpp): the CPU's loop over poses around the
 // shared per-pose code. "batched" computes the weights of a batch of poses, assembles all of
 // them with one matrix product per triangle group (W * [Khat | Kcheck], sweep-math.md), then
-// iterates each pose; "fused" does the whole pose in detail:: code, as a GPU thread does.
+// iterates each pose with cached weights and strains; "fused" does the whole pose in detail::
+// code exactly as a thread of the GPU's lockstep kernel does.
 #include <Eigen/Core>
 #include <algorithm>
 
@@ -53,14 +54,15 @@ void solve_poses_cpu(const SweepTables& t, CpuAssembly assembly, const std::vect
   }
   detail::PoseTotals totals;
   if (assembly == CpuAssembly::fused) {
+    // What one thread of the GPU's lockstep kernel runs: no weight or strain caches, the passes
+    // in its tiles, each pass decided in one scan where it can (detail::loop_scan).
     Scratch& sc = scratch_for(1, t.n);
-    double* w = sc.w.data();
     for (std::size_t q = 0; q < np; ++q) {
       const detail::PoseBits bits = sc.bits_of(0);
       detail::PoseSums sums;
-      detail::pose_weights(v, frames[q], bits, true, sums, w);
-      detail::pose_iterate(v, frames[q], bits, sums, w, totals, fields ? fields + q * m : nullptr,
-                           sc.delta.data());
+      detail::pose_weights(v, frames[q], bits, true, sums, nullptr);
+      detail::pose_iterate(v, frames[q], bits, sums, nullptr, totals, fields ? fields + q * m : nullptr,
+                           nullptr, detail::kStrainTileRows);
       outcomes[q] = outcome_from_totals(totals);
     }
     return;

@@ -75,6 +75,10 @@ COXA_HD int bit_count(std::uint32_t x) {
 COXA_HD double max_of(double a, double b) { return a > b ? a : b; }
 COXA_HD double min_of(double a, double b) { return a < b ? a : b; }
 
+// Rows per shared-memory tile of the GPU's lockstep passes (a multiple of 32: whole bit-set
+// words); the CPU's fused path walks its passes in the same tiles.
+inline constexpr int kStrainTileRows = 256;
+
 // Active sets remembered for cycle detection (cycles longer than this end as not_converged).
 inline constexpr int kPoseHistory = 128;
 // A cycle whose flips are all this small relative to the largest |delta| is a boundary tie
@@ -105,8 +109,10 @@ COXA_HD PoseFrame make_pose_frame(const PoseTablesView& v, const double* r, cons
 
 // The spring weight 1/h of triangle e at this pose, 0 when it has left the femoral articular
 // surface (gap not in (0, max_gap], or turned away from the head) - as posed_model decides.
-COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
-  const double dx = hc[0] - v.ox[e], dy = hc[1] - v.oy[e], dz = hc[2] - v.oz[e];
+// The head centre comes as three scalars: a GPU keeps them in registers, where a pointer
+// chosen per row would put both frames' copies in local memory.
+COXA_HD double weight_at(const PoseTablesView& v, double hx, double hy, double hz, int e) {
+  const double dx = hx - v.ox[e], dy = hy - v.oy[e], dz = hz - v.oz[e];
   const double radial = sqrt(dx * dx + dy * dy + dz * dz);
   const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
                                          : radial - v.head_radius_mm;
@@ -117,8 +123,13 @@ COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
                                                : max_of(measured, v.min_thickness_mm);
   return keep ? 1.0 / h : 0.0;
 }
+COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
+  return weight_at(v, hc[0], hc[1], hc[2], e);
+}
 COXA_HD double triangle_weight(const PoseTablesView& v, const PoseFrame& f, int e) {
-  return weight_from(v, e < v.n_moving ? f.head_moving : f.head_fixed, e);
+  const bool m = e < v.n_moving;
+  return weight_at(v, m ? f.head_moving[0] : f.head_fixed[0], m ? f.head_moving[1] : f.head_fixed[1],
+                   m ? f.head_moving[2] : f.head_fixed[2], e);
 }
 
 // The packed sums a pose's stiffness is built from (unrotated frame), and the area moments of
@@ -183,13 +194,47 @@ COXA_HD void rotated_sum(const double* move, const double* fix, const double* r,
     }
 }
 
-// Normal relative displacement of triangle e for the pelvis displacement u (about o', global
-// axes) and its fragment-frame version vm = T^T u.
-COXA_HD double normal_delta_of(const double* b, const double* x) {
-  return b[0] * x[0] + b[1] * x[1] + b[2] * x[2] + b[3] * x[3] + b[4] * x[4] + b[5] * x[5];
+// The pose's displacement in one frame (u about o', global axes; or vm = T^T u, the fragment's
+// frame) as six scalars. The strain passes choose the frame per bit-set word, not through a
+// pointer per row: on a GPU that pointer put both copies in local memory and the passes read
+// them from there for every triangle (seen in the PTX as ld.local in the hot loop).
+struct Disp6 {
+  double x0, x1, x2, x3, x4, x5;
+};
+COXA_HD Disp6 disp_of(const double* x) { return Disp6{x[0], x[1], x[2], x[3], x[4], x[5]}; }
+
+// Normal relative displacement of a triangle with strain row b (= [n, (c - o) x n]).
+// On a GPU the row is read as three 16-byte loads: every strain table there is 16-byte aligned
+// (cudaMalloc'ed, or a shared tile declared so, rows of 48 bytes).
+COXA_HD double strain_of(const double* b, const Disp6& x) {
+#if defined(__CUDA_ARCH__)
+  const double2* p = reinterpret_cast<const double2*>(b);
+  const double2 b01 = p[0], b23 = p[1], b45 = p[2];
+  return b01.x * x.x0 + b01.y * x.x1 + b23.x * x.x2 + b23.y * x.x3 + b45.x * x.x4 + b45.y * x.x5;
+#endif
+  return b[0] * x.x0 + b[1] * x.x1 + b[2] * x.x2 + b[3] * x.x3 + b[4] * x.x4 + b[5] * x.x5;
 }
-COXA_HD double normal_delta(const PoseTablesView& v, int e, const double* u, const double* vm) {
-  return normal_delta_of(v.b_normal + static_cast<long long>(e) * 6, e < v.n_moving ? vm : u);
+COXA_HD double row_strain(const PoseTablesView& v, int e, const Disp6& u, const Disp6& vm) {
+  const double* b = v.b_normal + static_cast<long long>(e) * 6;
+  return e < v.n_moving ? strain_of(b, vm) : strain_of(b, u);
+}
+
+// Calls fn(e, delta_e) for the rows e of [b0, b1) (within one bit-set word, b0 its first row)
+// whose bit is set in `rows`, in row order, every row against the displacement of its frame.
+template <class Fn>
+COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t rows, const Disp6& u,
+                          const Disp6& vm, Fn&& fn) {
+  const double* b = v.b_normal + static_cast<long long>(b0) * 6;
+  if (b1 <= v.n_moving) {
+    for (int e = b0; e < b1; ++e, b += 6)
+      if ((rows >> (e - b0)) & 1u) fn(e, strain_of(b, vm));
+  } else if (b0 >= v.n_moving) {
+    for (int e = b0; e < b1; ++e, b += 6)
+      if ((rows >> (e - b0)) & 1u) fn(e, strain_of(b, u));
+  } else {
+    for (int e = b0; e < b1; ++e, b += 6)
+      if ((rows >> (e - b0)) & 1u) fn(e, e < v.n_moving ? strain_of(b, vm) : strain_of(b, u));
+  }
 }
 
 // Bit sets over the table rows: word i of a set lives at words[i * stride] (stride 1 on the
@@ -208,6 +253,8 @@ struct PoseTotals {
   int status = 0;  // SolveStatus values
   int iterations = 0;
   int ambiguous_springs = 0;
+  int rescans = 0;  // active-set passes decided twice (loop_scan_finish); a cost, not an answer
+  int reverts = 0;  // changes of loop_scan reverted as within the tolerance (diagnostic)
   double peak_pressure_mpa = 0, mean_pressure_mpa = 0, contact_area_mm2 = 0;
 };
 
@@ -315,16 +362,33 @@ COXA_HD void pose_weights(const PoseTablesView& v, const PoseFrame& f, const Pos
 // stage the tables of each pass through shared memory (kernels/sweep_device.cu); pose_iterate
 // below runs the same steps for one pose over the whole table. A pass over a range [e0, e1)
 // of rows needs e0 to be a multiple of 32 (whole bit-set words).
+// Changed springs whose |strain| loop_scan keeps (the smallest ones), to revert those that turn
+// out to lie within the tolerance.
+inline constexpr int kNearRows = 4;
+
+// What one pass's decision counts: the springs that change, the next set's size and hash, the
+// largest change; the pass functions keep it in registers and store it into the loop at the end.
+struct PassTally {
+  int changes, n_next, worst_e;
+  double worst;
+  std::uint64_t next_hash;
+  int n_near;                 // loop_scan: changed springs kept in near_e, smallest |strain| first
+  int near_e[kNearRows];
+  double near_abs[kNearRows];
+};
+
 struct PoseLoop {
   double load[6];
   std::uint64_t seen[kPoseHistory];
   int n_seen, it, status;
   bool single, converged, running;
   double u[6], vm[6];
-  double scale, eps, worst;  // of the current pass
-  int changes, n_next, worst_e;
-  int ambiguous;  // springs of a boundary tie accepted as converged
-  std::uint64_t next_hash;
+  double scale, eps;  // of the current pass
+  double min_abs;     // smallest |strain| of a candidate (loop_scan)
+  PassTally tally;
+  int rescans;        // passes loop_scan could not decide alone
+  int reverts;        // changes loop_scan_finish reverted
+  int ambiguous;      // springs of a boundary tie accepted as converged
   double peak, weighted, contact;  // the pressures' totals
 };
 
@@ -343,6 +407,7 @@ COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseS
   L.it = 0;
   L.single = L.converged = false;
   L.ambiguous = 0;
+  L.rescans = L.reverts = 0;
   L.status = live && s.active == 0 ? kPoseNoSprings : kPoseOk;
   L.running = live && s.active > 0;
   for (int i = 0; i < 6; ++i) L.u[i] = L.vm[i] = 0.0;
@@ -398,13 +463,17 @@ COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseS
 COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
                         const double* w, double* delta) {
   double scale = L.scale;
-  // Local copies: the loop's stores (delta) could alias the loop state, and a GPU keeps that
-  // state in local memory; registers are what the passes should read.
-  double u[6], vm[6];
-  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
+  const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);
   if (delta && w) {
-    for (int e = e0; e < e1; ++e) {
-      const double d = normal_delta_of(v.b_normal + e * 6LL, e < v.n_moving ? vm : u);
+    // One loop per frame, so each is a plain dense loop the compiler vectorises.
+    const int split = v.n_moving < e0 ? e0 : v.n_moving < e1 ? v.n_moving : e1;
+    for (int e = e0; e < split; ++e) {
+      const double d = strain_of(v.b_normal + e * 6LL, vm);
+      delta[e] = d;
+      scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
+    }
+    for (int e = split; e < e1; ++e) {
+      const double d = strain_of(v.b_normal + e * 6LL, u);
       delta[e] = d;
       scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
     }
@@ -415,8 +484,7 @@ COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop&
       const std::uint32_t c = bits.candidate[wi * bits.stride];
       if (!c) continue;
       const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
-      for (int e = b0; e < b1; ++e)
-        if ((c >> (e - b0)) & 1u) scale = max_of(scale, fabs(normal_delta(v, e, u, vm)));
+      word_strains(v, b0, b1, c, u, vm, [&](int, double d) { scale = max_of(scale, fabs(d)); });
     }
   }
   L.scale = scale;
@@ -425,49 +493,157 @@ COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop&
 COXA_HD void loop_decide_begin(const PoseTablesView& v, const PoseSums& s, PoseLoop& L) {
   const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
   L.eps = tol * L.scale;
-  L.changes = L.n_next = 0;
-  L.worst_e = -1;
-  L.worst = -1.0;
-  L.next_hash = s.set_hash;
+  PassTally& t = L.tally;
+  t.changes = t.n_next = t.n_near = 0;
+  t.worst_e = -1;
+  t.worst = -1.0;
+  t.next_hash = s.set_hash;
+}
+
+// Keeps changed spring e among the kNearRows smallest |strain| (a sorted insertion, unrolled
+// so the list stays in registers).
+COXA_HD void keep_near(PassTally& t, int e, double a) {
+  if (t.n_near == kNearRows && !(a < t.near_abs[kNearRows - 1])) return;
+  int e_in = e;
+  double a_in = a;
+  for (int i = 0; i < kNearRows; ++i) {
+    const bool slot = i >= t.n_near || a_in < t.near_abs[i];
+    if (i < t.n_near && slot) {  // shift the larger one down the list
+      const int e_out = t.near_e[i];
+      const double a_out = t.near_abs[i];
+      t.near_e[i] = e_in;
+      t.near_abs[i] = a_in;
+      e_in = e_out;
+      a_in = a_out;
+    } else if (i == t.n_near) {
+      t.near_e[i] = e_in;
+      t.near_abs[i] = a_in;
+    }
+  }
+  if (t.n_near < kNearRows) ++t.n_near;
+}
+
+// One word of the next set: kept = candidate and (delta > eps, or active and delta >= -eps),
+// given the word's `above` (delta > eps) and `holds` (delta >= -eps) bits; counts what changes
+// and the largest change into the tally (and, kNear, the smallest changes) and writes the word.
+template <bool kNear>
+COXA_HD void decide_word(const PoseTablesView& v, const PoseBits& bits, PassTally& t, int wi, std::uint32_t c,
+                         std::uint32_t act, std::uint32_t above, std::uint32_t holds, const Disp6& u,
+                         const Disp6& vm, const double* delta) {
+  const int b0 = wi * 32;
+  const std::uint32_t nx = (above | (act & holds)) & c;
+  std::uint32_t diff = nx ^ act;
+  while (diff) {
+    const int e = b0 + lowest_bit(diff);
+    diff &= diff - 1;
+    const double d = delta ? delta[e] : row_strain(v, e, u, vm);
+    ++t.changes;
+    t.next_hash ^= v.set_key[e];
+    if (fabs(d) > t.worst) {
+      t.worst = fabs(d);
+      t.worst_e = e;
+    }
+    if (kNear) keep_near(t, e, fabs(d));
+  }
+  t.n_next += bit_count(nx);
+  bits.next[wi * bits.stride] = nx;
 }
 
 // Pass 2 over rows [e0, e1): the next set, what changes, the largest change.
 COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
                          const double* w, const double* delta) {
-  double u[6], vm[6];  // registers, as in loop_scale
-  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
+  const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);  // registers, as in loop_scale
   const double eps = L.eps;
+  const bool cached = delta && w;
+  PassTally t = L.tally;
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t c = bits.candidate[wi * bits.stride];
     if (!c) {
       bits.next[wi * bits.stride] = 0u;
       continue;
     }
-    const std::uint32_t act = bits.active[wi * bits.stride];
     // Branch-free over the word: kept = (d > eps) or (active and d >= -eps).
     std::uint32_t above = 0, holds = 0;
     const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
-    for (int e = b0; e < b1; ++e) {
-      const double d = delta && w ? delta[e] : ((c >> (e - b0)) & 1u) ? normal_delta(v, e, u, vm) : 0.0;
+    const auto mark = [&](int e, double d) {
       above |= static_cast<std::uint32_t>(d > eps) << (e - b0);
       holds |= static_cast<std::uint32_t>(d >= -eps) << (e - b0);
-    }
-    const std::uint32_t nx = (above | (act & holds)) & c;
-    std::uint32_t diff = nx ^ act;
-    while (diff) {
-      const int e = b0 + lowest_bit(diff);
-      diff &= diff - 1;
-      const double d = delta && w ? delta[e] : normal_delta(v, e, u, vm);
-      ++L.changes;
-      L.next_hash ^= v.set_key[e];
-      if (fabs(d) > L.worst) {
-        L.worst = fabs(d);
-        L.worst_e = e;
-      }
-    }
-    L.n_next += bit_count(nx);
-    bits.next[wi * bits.stride] = nx;
+    };
+    if (cached)
+      for (int e = b0; e < b1; ++e) mark(e, delta[e]);
+    else
+      word_strains(v, b0, b1, c, u, vm, mark);
+    decide_word<false>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm,
+                       cached ? delta : nullptr);
   }
+  L.tally = t;
+}
+
+// Passes 1 and 2 in one, for a pose without a strain cache (a GPU thread): decides the next
+// set against a zero tolerance while it finds the scale, the smallest |strain| of the
+// candidates and the changed springs of smallest |strain|. A zero tolerance decides every
+// spring as the real one (eps = tol x scale) does except those with |strain| <= eps, which the
+// real rule leaves as they are (kept = d > eps or (active and d >= -eps) = active there); so
+// loop_scan_finish reverts the changes of such springs and the decision is the real one - the
+// same set, changes and largest change (a reverted change is never the largest of a pass that
+// still changes something, its |strain| being below every real change's). Where more than
+// kNearRows changes may need reverting, or the scale is not a number, the caller runs
+// loop_decide_begin and loop_decide instead, which decide afresh.
+COXA_HD void loop_scan_begin(const PoseTablesView& v, const PoseSums& s, PoseLoop& L) {
+  loop_decide_begin(v, s, L);  // the tally
+  L.eps = 0.0;
+  L.min_abs = static_cast<double>(INFINITY);
+}
+COXA_HD void loop_scan(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1) {
+  const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);
+  double scale = L.scale, min_abs = L.min_abs;
+  PassTally t = L.tally;
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
+    const std::uint32_t c = bits.candidate[wi * bits.stride];
+    if (!c) {
+      bits.next[wi * bits.stride] = 0u;
+      continue;
+    }
+    std::uint32_t above = 0, holds = 0;
+    const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
+    word_strains(v, b0, b1, c, u, vm, [&](int e, double d) {
+      const double a = fabs(d);
+      scale = max_of(scale, a);
+      min_abs = a < min_abs ? a : min_abs;  // a NaN strain is decided alike by both rules
+      above |= static_cast<std::uint32_t>(d > 0.0) << (e - b0);
+      holds |= static_cast<std::uint32_t>(d >= 0.0) << (e - b0);
+    });
+    decide_word<true>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm, nullptr);
+  }
+  L.scale = scale;
+  L.min_abs = min_abs;
+  L.tally = t;
+}
+// After loop_scan over all rows: sets eps and reverts the changes within it; returns false
+// when the caller must decide the pass again with loop_decide.
+COXA_HD bool loop_scan_finish(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L) {
+  const double tol = v.contact_tolerance > 1e-12 ? v.contact_tolerance : 1e-12;
+  const double eps = tol * L.scale;
+  L.eps = eps;
+  if (L.min_abs > eps) return true;  // no candidate within the tolerance: nothing to revert
+  PassTally& t = L.tally;
+  if (!(eps >= 0.0) || (t.n_near == kNearRows && t.near_abs[kNearRows - 1] <= eps)) {
+    ++L.rescans;  // NaN scale, or possibly more changes to revert than were kept
+    return false;
+  }
+  for (int i = 0; i < t.n_near; ++i) {
+    if (!(t.near_abs[i] <= eps)) break;  // sorted: the rest are real changes
+    const int e = t.near_e[i], wi = e / 32;
+    const std::uint32_t bit = 1u << (e % 32);
+    const std::uint32_t act = bits.active[wi * bits.stride];
+    std::uint32_t& nx = bits.next[wi * bits.stride];
+    nx = (nx & ~bit) | (act & bit);
+    --t.changes;
+    ++L.reverts;
+    t.n_next += (act & bit) ? 1 : -1;
+    t.next_hash ^= v.set_key[e];
+  }
+  return true;
 }
 
 // After a cycle, change one spring per pass: the next set is the current one with the largest
@@ -475,36 +651,36 @@ COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop
 COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, const PoseSums& s, PoseLoop& L) {
   const int words = bit_words(v.n);
   for (int wi = 0; wi < words; ++wi) bits.next[wi * bits.stride] = bits.active[wi * bits.stride];
-  const int wi = L.worst_e / 32, bit = L.worst_e % 32;
+  const int wi = L.tally.worst_e / 32, bit = L.tally.worst_e % 32;
   const std::uint32_t act = bits.active[wi * bits.stride];
   bits.next[wi * bits.stride] = act ^ (1u << bit);
-  L.n_next = s.active + (((act >> bit) & 1u) ? -1 : 1);
-  L.next_hash = s.set_hash ^ v.set_key[L.worst_e];
-  L.changes = 1;
+  L.tally.n_next = s.active + (((act >> bit) & 1u) ? -1 : 1);
+  L.tally.next_hash = s.set_hash ^ v.set_key[L.tally.worst_e];
+  L.tally.changes = 1;
 }
 
 // Ends pass `it` as solve_contact does (no contact, converged, boundary tie, cycle, single-
 // change fallback), then moves the sums to the next set. Returns whether the loop goes on.
 COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
                          PoseLoop& L, const double* w) {
-  if (L.single && L.changes > 0) flip_worst_only(v, bits, s, L);
-  if (L.n_next == 0) {
+  if (L.single && L.tally.changes > 0) flip_worst_only(v, bits, s, L);
+  if (L.tally.n_next == 0) {
     L.status = kPoseNoContact;
     L.running = false;
     return false;
   }
-  if (L.changes == 0) {
+  if (L.tally.changes == 0) {
     L.converged = true;
     L.running = false;
     return false;
   }
   bool seen_next = false;
-  for (int i = 0; i < L.n_seen; ++i) seen_next = seen_next || L.seen[i] == L.next_hash;
+  for (int i = 0; i < L.n_seen; ++i) seen_next = seen_next || L.seen[i] == L.tally.next_hash;
   if (seen_next) {
-    if (L.worst <= kAmbiguousFraction * L.scale) {
+    if (L.tally.worst <= kAmbiguousFraction * L.scale) {
       L.converged = true;
       L.running = false;
-      L.ambiguous = L.changes;
+      L.ambiguous = L.tally.changes;
       return false;
     }
     if (L.single) {
@@ -543,27 +719,37 @@ COXA_HD void loop_end(const PoseTablesView& v, PoseLoop& L, PoseTotals& out) {
   if (L.status == kPoseOk && !L.converged) L.status = kPoseNotConverged;
   out.status = L.status;
   out.ambiguous_springs = L.ambiguous;
+  out.rescans = L.rescans;
+  out.reverts = L.reverts;
 }
 
 // The pressures of the active springs over rows [e0, e1), into the loop's totals and `field`.
 COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseLoop& L,
                             int e0, int e1, const double* w, const double* delta, float* field) {
-  double u[6], vm[6];  // registers, as in loop_scale
-  for (int i = 0; i < 6; ++i) u[i] = L.u[i], vm[i] = L.vm[i];
+  const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);  // registers, as in loop_scale
+  const bool cached = delta && w;
+  double peak = L.peak, weighted = L.weighted, contact = L.contact;
+  const auto add = [&](int e, double d) {
+    const double pr = v.kn_h * (w ? w[e] : triangle_weight(v, f, e)) * d;
+    peak = max_of(peak, pr);
+    weighted += pr * v.area_mm2[e];
+    contact += v.area_mm2[e];
+    if (field) field[v.model_index ? v.model_index[e] : e] = static_cast<float>(pr);
+  };
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t act = bits.active[wi * bits.stride];
     if (!act) continue;
     const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
-    for (int e = b0; e < b1; ++e) {  // dense, as in pass 1
-      if (!((act >> (e - b0)) & 1u)) continue;
-      const double we = w ? w[e] : triangle_weight(v, f, e);
-      const double pr = v.kn_h * we * (delta && w ? delta[e] : normal_delta(v, e, u, vm));
-      L.peak = max_of(L.peak, pr);
-      L.weighted += pr * v.area_mm2[e];
-      L.contact += v.area_mm2[e];
-      if (field) field[v.model_index ? v.model_index[e] : e] = static_cast<float>(pr);
+    if (cached) {
+      for (int e = b0; e < b1; ++e)
+        if ((act >> (e - b0)) & 1u) add(e, delta[e]);
+    } else {
+      word_strains(v, b0, b1, act, u, vm, add);  // dense, as in pass 1
     }
   }
+  L.peak = peak;
+  L.weighted = weighted;
+  L.contact = contact;
 }
 
 COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
@@ -577,21 +763,37 @@ COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
 // every triangle, at field[model_index[e]]. w (if set) is the cache pose_weights filled;
 // without it weights are recomputed where needed. delta (n doubles, with w) lets a CPU compute
 // every strain once per pass in a dense loop the compiler vectorises; a GPU thread, short of
-// memory, recomputes them instead (same numbers).
+// memory, recomputes them instead (same numbers) and decides each pass in one scan
+// (loop_scan), deciding it a second time only where a strain lies within the tolerance.
+// tile_rows > 0 (a multiple of 32) walks each pass in tiles of that many rows, as the GPU's
+// lockstep kernel does with its shared-memory tiles, so the CPU tests that order too.
 COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           PoseSums& s, const double* w, PoseTotals& out, float* field,
-                          double* delta = nullptr) {
+                          double* delta = nullptr, int tile_rows = 0) {
+  const int step = tile_rows > 0 ? tile_rows : (v.n > 0 ? v.n : 1);
   PoseLoop L;
   loop_begin(v, f, s, true, L);
+  const bool cached = delta && w;
   while (L.running && loop_solve(v, f, s, L)) {
-    loop_scale(v, bits, L, 0, v.n, w, delta);
-    loop_decide_begin(v, s, L);
-    loop_decide(v, bits, L, 0, v.n, w, delta);
+    if (cached) {
+      loop_scale(v, bits, L, 0, v.n, w, delta);
+      loop_decide_begin(v, s, L);
+      loop_decide(v, bits, L, 0, v.n, w, delta);
+    } else {
+      loop_scan_begin(v, s, L);
+      for (int e0 = 0; e0 < v.n; e0 += step) loop_scan(v, bits, L, e0, e0 + step < v.n ? e0 + step : v.n);
+      if (!loop_scan_finish(v, bits, L)) {
+        loop_decide_begin(v, s, L);
+        for (int e0 = 0; e0 < v.n; e0 += step)
+          loop_decide(v, bits, L, e0, e0 + step < v.n ? e0 + step : v.n, nullptr, nullptr);
+      }
+    }
     loop_update(v, f, bits, s, L, w);
   }
   loop_end(v, L, out);
   if (out.status != kPoseOk) return;
-  loop_pressures(v, f, bits, L, 0, v.n, w, delta, field);
+  for (int e0 = 0; e0 < v.n; e0 += step)
+    loop_pressures(v, f, bits, L, e0, e0 + step < v.n ? e0 + step : v.n, w, cached ? delta : nullptr, field);
   loop_totals(L, out);
 }
 

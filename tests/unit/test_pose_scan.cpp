@@ -1,0 +1,128 @@
+// The one-scan decision of an active-set pass (detail::loop_scan, what a GPU thread runs)
+// against the two-pass decision with cached strains (what the CPU's batched path runs), pose
+// by pose, in both of the scan's regimes: no strain near zero (the scan decides alone) and
+// strains within the tolerance (the exact decision pass runs again).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "coxa/prepare.hpp"
+#include "coxa/sweep_tables.hpp"
+#include "test_support.hpp"
+
+namespace coxa {
+namespace {
+
+struct Counts {
+  int poses = 0, ok = 0, passes = 0, rescans = 0, reverts = 0;
+};
+
+// Solves each pose twice through the shared per-pose code and expects the same answer.
+Counts compare_paths(const SweepTables& tables, const std::vector<Pose>& poses, int tile_rows) {
+  const detail::PoseTablesView v = tables.view();
+  const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+  std::vector<std::uint32_t> bits_a(3 * words), bits_b(3 * words);
+  std::vector<double> w(static_cast<std::size_t>(v.n)), delta(static_cast<std::size_t>(v.n));
+  std::vector<float> field_a(static_cast<std::size_t>(v.n)), field_b(static_cast<std::size_t>(v.n));
+  Counts counts;
+  for (const Pose& pose : poses) {
+    double r[9], t[3];
+    pose_transform(pose, r, t);
+    const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
+    const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
+    const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+    std::fill(field_a.begin(), field_a.end(), -1.0f);  // poisoned: both must write the same
+    std::fill(field_b.begin(), field_b.end(), -1.0f);
+    detail::PoseSums sa, sb;
+    detail::PoseTotals ta, tb;
+    detail::pose_weights(v, f, a, true, sa, w.data());
+    detail::pose_iterate(v, f, a, sa, w.data(), ta, field_a.data(), delta.data());
+    detail::pose_weights(v, f, b, true, sb, nullptr);
+    detail::pose_iterate(v, f, b, sb, nullptr, tb, field_b.data(), nullptr, tile_rows);
+    ++counts.poses;
+    EXPECT_EQ(ta.status, tb.status) << pose.anterior_deg << ", " << pose.lateral_deg;
+    EXPECT_EQ(ta.iterations, tb.iterations);
+    EXPECT_EQ(ta.ambiguous_springs, tb.ambiguous_springs);
+    EXPECT_EQ(ta.rescans, 0);  // the cached path never scans
+    if (ta.status != detail::kPoseOk) continue;
+    ++counts.ok;
+    counts.passes += tb.iterations;
+    counts.rescans += tb.rescans;
+    counts.reverts += tb.reverts;
+    EXPECT_NEAR(tb.peak_pressure_mpa, ta.peak_pressure_mpa, 1e-12 * ta.peak_pressure_mpa);
+    EXPECT_NEAR(tb.mean_pressure_mpa, ta.mean_pressure_mpa, 1e-12 * ta.mean_pressure_mpa);
+    EXPECT_NEAR(tb.contact_area_mm2, ta.contact_area_mm2, 1e-12 * ta.contact_area_mm2);
+    int differing = 0;
+    for (int e = 0; e < v.n; ++e)
+      differing += std::abs(field_b[e] - field_a[e]) > 1e-6f * static_cast<float>(ta.peak_pressure_mpa);
+    EXPECT_EQ(differing, 0) << "pressure map entries that differ";
+  }
+  return counts;
+}
+
+struct Socket {
+  JointModel model;
+  Fragment fragment;
+};
+
+Socket socket(int rings) {
+  AnalyticHip hip;
+  hip.rings = rings;
+  Socket s{prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{}), {}};
+  Cut cut;
+  cut.center_mm = Eigen::Vector3d(0.6, -0.4, 0.3);  // off the head centre: gaps change
+  s.fragment = cut_fragment(s.model, nullptr, cut);
+  return s;
+}
+
+std::vector<Pose> random_poses(std::uint32_t seed, int count) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> angle(-25.0, 35.0);
+  std::vector<Pose> poses;
+  for (int i = 0; i < count; ++i) poses.push_back(Pose{angle(rng), angle(rng), 0.2 * angle(rng), {0, 0, 0}});
+  return poses;
+}
+
+TEST(PoseScan, DecidesEveryPassAsTheTwoPassPathAtTheDefaultTolerance) {
+  const Socket s = socket(24);
+  for (PelvisDofs dofs : {PelvisDofs::all, PelvisDofs::translation}) {
+    Config config;
+    config.dofs.pelvis = dofs;
+    const MechanicsParams params = mechanics_params(config, s.model);
+    const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
+    for (int tile_rows : {0, 32, detail::kStrainTileRows}) {
+      SCOPED_TRACE(tile_rows);
+      const Counts c = compare_paths(tables, random_poses(7 + tile_rows, 24), tile_rows);
+      EXPECT_GT(c.ok, c.poses / 2);
+      // At 1e-4 few changed springs lie that close to zero: the scan decides alone.
+      EXPECT_LT(c.rescans, c.passes / 4) << c.rescans << " of " << c.passes;
+    }
+  }
+}
+
+TEST(PoseScan, RevertsTheChangesOfSpringsWithinTheTolerance) {
+  const Socket s = socket(20);
+  MechanicsParams params = mechanics_params(Config{}, s.model);
+  params.contact_tolerance = 2e-3;  // a few changed springs per pass lie inside it
+  const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
+  const Counts c = compare_paths(tables, random_poses(5, 24), detail::kStrainTileRows);
+  EXPECT_GT(c.ok, c.poses / 2);
+  EXPECT_GT(c.reverts, 0);  // the revert path ran
+  EXPECT_LT(c.rescans, c.passes / 2) << c.rescans << " of " << c.passes;  // and mostly sufficed
+}
+
+TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {
+  const Socket s = socket(20);
+  Config config;
+  MechanicsParams params = mechanics_params(config, s.model);
+  params.contact_tolerance = 0.05;  // wide: many changed springs lie inside it
+  const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
+  const Counts c = compare_paths(tables, random_poses(11, 24), detail::kStrainTileRows);
+  EXPECT_GT(c.ok, c.poses / 2);
+  EXPECT_GT(c.rescans, c.passes / 2) << c.rescans << " of " << c.passes;
+}
+
+}  // namespace
+}  // namespace coxa
