@@ -62,7 +62,7 @@ fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
 // block's threads (poses) load a tile of kTile rows together, coalesced, then each runs the
 // shared per-triangle code (detail::group_weights) on the tile, reading it from shared memory
 // through a PoseTablesView that points there. Everything else is the shared per-pose code.
-constexpr int kTile = 64;  // rows per tile: a multiple of 32 (whole bit-set words)
+constexpr int kTile = detail::kWeightsTileRows;
 
 // One tile of the weights pass in shared memory: the stiffness rows (Khat and Kcheck), the
 // geometry columns, the set keys.
@@ -72,44 +72,62 @@ struct WeightsTile {
   std::uint64_t key[kTile];
 };
 
-__device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
-                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live,
-                                   WeightsTile& tile) {
-  double* k_tile = tile.k;
-  double(*geo)[kTile] = tile.geo;
-  std::uint64_t* key = tile.key;
-  detail::clear_sums(s);
-  if (live) detail::clear_candidates(v, bits);
+// Every block thread calls fn(tile view, first row, end row) for each tile of kTile rows in
+// turn, the block having loaded the tile's weight tables into shared memory together
+// (coalesced). need(t0, t1): whether this thread wants rows [t0, t1); a tile no thread of the
+// block wants is not loaded.
+template <class Need, class Fn>
+__device__ void for_each_weights_tile(const detail::PoseTablesView& v, WeightsTile& tile, Need need, Fn fn) {
   const double* src[13] = {v.ox, v.oy, v.oz, v.nx, v.ny, v.nz, v.cx, v.cy, v.cz,
                            v.area_mm2, v.thickness_mm, v.radial0_mm, v.facing0};
   for (int t0 = 0; t0 < v.n; t0 += kTile) {
     const int rows = v.n - t0 < kTile ? v.n - t0 : kTile;
-    __syncthreads();  // the previous tile is consumed
+    const bool wanted = need(t0, t0 + rows);
+    if (!__syncthreads_or(wanted)) continue;  // also: the previous tile is consumed
     for (int i = threadIdx.x; i < rows * 42; i += blockDim.x)
-      k_tile[i] = v.k_hat[static_cast<long long>(t0) * v.k_row_stride + i];
+      tile.k[i] = v.k_hat[static_cast<long long>(t0) * v.k_row_stride + i];
     for (int i = threadIdx.x; i < 13 * rows; i += blockDim.x) {
       const int a = i / rows, r = i % rows;
-      geo[a][r] = src[a] ? src[a][t0 + r] : 0.0;
+      tile.geo[a][r] = src[a] ? src[a][t0 + r] : 0.0;
     }
-    for (int i = threadIdx.x; i < rows; i += blockDim.x) key[i] = v.set_key[t0 + i];
+    for (int i = threadIdx.x; i < rows; i += blockDim.x) tile.key[i] = v.set_key[t0 + i];
     __syncthreads();
-    if (!live) continue;
+    if (!wanted) continue;
     // The tile as a view: row e of the model is row e - t0 of the tile.
     detail::PoseTablesView t = v;
-    t.k_hat = k_tile - static_cast<long long>(t0) * 42;
+    t.k_hat = tile.k - static_cast<long long>(t0) * 42;
     t.k_check = t.k_hat + 21;
     t.k_row_stride = 42;
-    t.ox = geo[0] - t0, t.oy = geo[1] - t0, t.oz = geo[2] - t0;
-    t.nx = geo[3] - t0, t.ny = geo[4] - t0, t.nz = geo[5] - t0;
-    t.cx = geo[6] - t0, t.cy = geo[7] - t0, t.cz = geo[8] - t0;
-    t.area_mm2 = geo[9] - t0;
-    t.thickness_mm = v.thickness_mm ? geo[10] - t0 : nullptr;
-    t.radial0_mm = geo[11] - t0;
-    t.facing0 = geo[12] - t0;
-    t.set_key = key - t0;
-    detail::weights_over<true>(t, f, bits, s, t0, t0 + rows, nullptr);
+    t.ox = tile.geo[0] - t0, t.oy = tile.geo[1] - t0, t.oz = tile.geo[2] - t0;
+    t.nx = tile.geo[3] - t0, t.ny = tile.geo[4] - t0, t.nz = tile.geo[5] - t0;
+    t.cx = tile.geo[6] - t0, t.cy = tile.geo[7] - t0, t.cz = tile.geo[8] - t0;
+    t.area_mm2 = tile.geo[9] - t0;
+    t.thickness_mm = v.thickness_mm ? tile.geo[10] - t0 : nullptr;
+    t.radial0_mm = tile.geo[11] - t0;
+    t.facing0 = tile.geo[12] - t0;
+    t.set_key = tile.key - t0;
+    fn(t, t0, t0 + rows);
   }
+  __syncthreads();  // the last tile is consumed before the caller reuses the shared memory
+}
+
+__device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live,
+                                   WeightsTile& tile) {
+  detail::clear_sums(s);
+  if (live) detail::clear_candidates(v, bits);
+  for_each_weights_tile(v, tile, [&](int, int) { return live; },
+                        [&](const detail::PoseTablesView& t, int e0, int e1) {
+                          detail::weights_over<true>(t, f, bits, s, e0, e1, nullptr);
+                        });
   if (live) detail::activate_candidates(v, bits);
+}
+
+// Whether any of rows [e0, e1) (e0 a multiple of 32) changes between the current and next set.
+__device__ bool rows_change(const detail::PoseTablesView& v, const detail::PoseBits& bits, int e0, int e1) {
+  std::uint32_t any = 0;
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) any |= bits.active[wi * bits.stride] ^ bits.next[wi * bits.stride];
+  return any != 0;
 }
 
 // kMode 0: tiled weights then the iteration (the production variant); 1: weights only (to
@@ -127,9 +145,11 @@ tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, in
   detail::PoseTotals t;
   if (kMode == 0) {
     detail::pose_iterate(v, th.frame, th.bits, sums, nullptr, t, pose_field(fields, v, th.q));
-  } else {
+  } else {  // a checksum of every sum, so the compiler cannot drop any of the assembly
     t.status = detail::kPoseOk;
-    t.peak_pressure_mpa = sums.k_move[0] + sums.k_fix[0];
+    double sum = 0.0;
+    for (int i = 0; i < 21; ++i) sum += sums.k_move[i] + sums.k_fix[i] + sums.c_move[i] + sums.c_fix[i];
+    t.peak_pressure_mpa = sum;
     t.contact_area_mm2 = sums.area;
   }
   totals[th.q] = t;
@@ -172,7 +192,10 @@ union LockstepShared {
   double b[kStrainTile * 6];
 };
 
-template <bool kScan, int kMinBlocks>
+// kTiledUpdate: the sums move to the next set in a pass over the weights tiles (shared memory,
+// the block's poses together; tiles where no pose changes a spring are skipped) instead of each
+// thread reading the rows it changes from L2 (variant 8; 7 without it).
+template <bool kScan, bool kTiledUpdate, int kMinBlocks>
 __global__ void __launch_bounds__(128, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
@@ -206,7 +229,16 @@ lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
         if (decide) detail::loop_decide(t, b, L, e0, e1, nullptr, nullptr);
       });
     }
-    if (go) detail::loop_update(v, f, b, sums, L, nullptr);
+    if (!kTiledUpdate) {
+      if (go) detail::loop_update(v, f, b, sums, L, nullptr);
+    } else {
+      const bool move = go && detail::loop_update_begin(v, b, sums, L);
+      if (__syncthreads_or(move))
+        for_each_weights_tile(v, smem.weights, [&](int e0, int e1) { return move && rows_change(v, b, e0, e1); },
+                              [&](const detail::PoseTablesView& t, int e0, int e1) {
+                                detail::loop_update_rows(t, f, b, sums, e0, e1, nullptr);
+                              });
+    }
   }
   detail::PoseTotals out;
   if (th.live) detail::loop_end(v, L, out);
@@ -340,15 +372,19 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
                                                               m.d_bits, m.d_totals, m.d_fields);
       break;
     case 6:
-      lockstep_pose_kernel<false, 4><<<blocks, kThreads, 0, m.stream>>>(
+      lockstep_pose_kernel<false, false, 4><<<blocks, kThreads, 0, m.stream>>>(
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 7:
-      lockstep_pose_kernel<true, 4><<<blocks, kThreads, 0, m.stream>>>(
+      lockstep_pose_kernel<true, false, 4><<<blocks, kThreads, 0, m.stream>>>(
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 8:
-      lockstep_pose_kernel<true, 6><<<blocks, kThreads, 0, m.stream>>>(
+      lockstep_pose_kernel<true, true, 4><<<blocks, kThreads, 0, m.stream>>>(
+          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 9:
+      lockstep_pose_kernel<true, true, 5><<<blocks, kThreads, 0, m.stream>>>(
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 5:

@@ -78,6 +78,9 @@ COXA_HD double min_of(double a, double b) { return a < b ? a : b; }
 // Rows per shared-memory tile of the GPU's lockstep passes (a multiple of 32: whole bit-set
 // words); the CPU's fused path walks its passes in the same tiles.
 inline constexpr int kStrainTileRows = 256;
+// Rows per shared-memory tile of the GPU's weights and update passes (a multiple of 32); the
+// CPU's fused path moves its sums in the same tiles, so it adds them in the same order.
+inline constexpr int kWeightsTileRows = 64;
 
 // Active sets remembered for cycle detection (cycles longer than this end as not_converged).
 inline constexpr int kPoseHistory = 128;
@@ -149,29 +152,58 @@ COXA_HD void clear_sums(PoseSums& s) {
   s.set_hash = 0;
 }
 
-// Adds (sign = +1) or removes (-1) the area moments and set membership of triangle e.
-COXA_HD void add_moments(const PoseTablesView& v, int e, double sign, PoseSums& s) {
-  const double a = sign * v.area_mm2[e];
-  double* first = e < v.n_moving ? s.first_move : s.first_fix;
-  first[0] += a * v.cx[e];
-  first[1] += a * v.cy[e];
-  first[2] += a * v.cz[e];
-  s.area += a;
-  s.second += a * (v.cx[e] * v.cx[e] + v.cy[e] * v.cy[e] + v.cz[e] * v.cz[e]);
-  s.active += sign > 0 ? 1 : -1;
-  s.set_hash ^= v.set_key[e];
+// A group's additions to the sums over a range of rows, accumulated locally (registers on a
+// GPU; the compiler need not assume they alias the tables) and added to the sums at the end.
+struct GroupSums {
+  double k[21], c[21];
+  double area, f0, f1, f2, second;
+  int count;
+  std::uint64_t hash;
+};
+
+COXA_HD void clear_group(GroupSums& g) {
+  for (int i = 0; i < 21; ++i) g.k[i] = g.c[i] = 0.0;
+  g.area = g.f0 = g.f1 = g.f2 = g.second = 0.0;
+  g.count = 0;
+  g.hash = 0;
 }
 
-// Adds sign * w * (Khat_e, Kcheck_e) to the sums of its group.
-COXA_HD void add_stiffness(const PoseTablesView& v, int e, double sw, PoseSums& s) {
-  double* k = e < v.n_moving ? s.k_move : s.k_fix;
-  double* c = e < v.n_moving ? s.c_move : s.c_fix;
-  const double* kh = v.k_hat + e * v.k_row_stride;
-  const double* kc = v.k_check + e * v.k_row_stride;
-  for (int i = 0; i < 21; ++i) {
-    k[i] += sw * kh[i];
-    c[i] += sw * kc[i];
+// Adds (sign = +1) or removes (-1) row e with spring weight w: sign * w * (Khat_e, Kcheck_e)
+// when kAssemble, and the area moments and set membership.
+template <bool kAssemble>
+COXA_HD void add_row(const PoseTablesView& v, int e, double w, double sign, GroupSums& g) {
+  if (kAssemble) {
+    const double sw = sign * w;
+    const double* kh = v.k_hat + e * v.k_row_stride;
+    const double* kc = v.k_check + e * v.k_row_stride;
+    for (int i = 0; i < 21; ++i) {
+      g.k[i] += sw * kh[i];
+      g.c[i] += sw * kc[i];
+    }
   }
+  const double a = sign * v.area_mm2[e];
+  g.area += a;
+  g.f0 += a * v.cx[e];
+  g.f1 += a * v.cy[e];
+  g.f2 += a * v.cz[e];
+  g.second += a * (v.cx[e] * v.cx[e] + v.cy[e] * v.cy[e] + v.cz[e] * v.cz[e]);
+  g.count += sign > 0 ? 1 : -1;
+  g.hash ^= v.set_key[e];
+}
+
+COXA_HD void flush_group(const GroupSums& g, bool assembled, double* k, double* c, double* first, PoseSums& s) {
+  if (assembled)
+    for (int i = 0; i < 21; ++i) {
+      k[i] += g.k[i];
+      c[i] += g.c[i];
+    }
+  s.area += g.area;
+  first[0] += g.f0;
+  first[1] += g.f1;
+  first[2] += g.f2;
+  s.second += g.second;
+  s.active += g.count;
+  s.set_hash ^= g.hash;
 }
 
 // full = T unpack(move) T^T + unpack(fix), T = blockdiag(R, R); row-major 6x6.
@@ -271,52 +303,22 @@ template <bool kAssemble>
 COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
                            double* k, double* c, double* first, PoseSums& s,
                            std::uint32_t* candidate, long long stride, double* w_out) {
-  double kk[21], cc[21];
-  for (int i = 0; i < 21; ++i) kk[i] = cc[i] = 0.0;
-  double area = 0, f0 = 0, f1 = 0, f2 = 0, second = 0;
-  int count = 0;
-  std::uint64_t hash = 0;
+  GroupSums g;
+  clear_group(g);
   std::uint32_t word = 0;
   for (int e = e0; e < e1; ++e) {
     const double w = weight_from(v, hc, e);
-    const bool keep = w > 0.0;
     if (w_out) w_out[e] = w;
-    if (keep) {
+    if (w > 0.0) {
       word |= 1u << (e & 31);
-      const double a = v.area_mm2[e];
-      area += a;
-      f0 += a * v.cx[e];
-      f1 += a * v.cy[e];
-      f2 += a * v.cz[e];
-      second += a * (v.cx[e] * v.cx[e] + v.cy[e] * v.cy[e] + v.cz[e] * v.cz[e]);
-      ++count;
-      hash ^= v.set_key[e];
-      if (kAssemble) {
-        const double* kh = v.k_hat + e * v.k_row_stride;
-        const double* kc = v.k_check + e * v.k_row_stride;
-        for (int i = 0; i < 21; ++i) {
-          kk[i] += w * kh[i];
-          cc[i] += w * kc[i];
-        }
-      }
+      add_row<kAssemble>(v, e, w, 1.0, g);
     }
     if ((e & 31) == 31 || e + 1 == e1) {
       candidate[(e >> 5) * stride] |= word;
       word = 0;
     }
   }
-  if (kAssemble)
-    for (int i = 0; i < 21; ++i) {
-      k[i] += kk[i];
-      c[i] += cc[i];
-    }
-  s.area += area;
-  first[0] += f0;
-  first[1] += f1;
-  first[2] += f2;
-  s.second += second;
-  s.active += count;
-  s.set_hash ^= hash;
+  flush_group(g, kAssemble, k, c, first, s);
 }
 
 // Weights (and, with kAssemble, the stiffness sums) of rows [e0, e1), each group against the
@@ -660,9 +662,9 @@ COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, cons
 }
 
 // Ends pass `it` as solve_contact does (no contact, converged, boundary tie, cycle, single-
-// change fallback), then moves the sums to the next set. Returns whether the loop goes on.
-COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
-                         PoseLoop& L, const double* w) {
+// change fallback). Returns whether the loop goes on, the sums then to be moved to the next set
+// by loop_update_rows over every row.
+COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, PoseSums& s, PoseLoop& L) {
   if (L.single && L.tally.changes > 0) flip_worst_only(v, bits, s, L);
   if (L.tally.n_next == 0) {
     L.status = kPoseNoContact;
@@ -693,23 +695,50 @@ COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const Pose
     L.seen[0] = s.set_hash;
     flip_worst_only(v, bits, s, L);
   }
-  // Update the sums by the springs that changed (the seed's subtract-K_e update).
-  const int words = bit_words(v.n);
-  for (int wi = 0; wi < words; ++wi) {
-    const std::uint32_t act = bits.active[wi * bits.stride];
+  return true;
+}
+
+// Moves the sums of rows [e0, e1) of one group (moving or fixed; (hx, hy, hz) its head centre)
+// from the current set to the next (the seed's subtract-K_e update), densely over each word in
+// row order so that a GPU warp's table reads are broadcasts.
+COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
+                          int e0, int e1, double* k, double* c, double* first, PoseSums& s, const double* w) {
+  GroupSums g;
+  clear_group(g);
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t nx = bits.next[wi * bits.stride];
-    std::uint32_t diff = act ^ nx;
-    while (diff) {
-      const int bit = lowest_bit(diff);
-      diff &= diff - 1;
-      const int e = wi * 32 + bit;
-      const double sign = ((nx >> bit) & 1u) ? 1.0 : -1.0;
-      const double we = w ? w[e] : triangle_weight(v, f, e);
-      add_stiffness(v, e, sign * we, s);
-      add_moments(v, e, sign, s);
+    const std::uint32_t diff = bits.active[wi * bits.stride] ^ nx;
+    if (!diff) continue;
+    const int b0 = wi * 32 > e0 ? wi * 32 : e0, b1 = wi * 32 + 32 < e1 ? wi * 32 + 32 : e1;
+    for (int e = b0; e < b1; ++e) {
+      const int bit = e & 31;
+      if (!((diff >> bit) & 1u)) continue;
+      const double we = w ? w[e] : weight_at(v, hx, hy, hz, e);
+      add_row<true>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
     }
-    bits.active[wi * bits.stride] = nx;
   }
+  flush_group(g, true, k, c, first, s);
+}
+
+// The sums moved to the next set over rows [e0, e1) (e0 a multiple of 32), then the active
+// words of those rows set to the next ones. A GPU block calls it once per shared-memory tile.
+COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
+                              int e0, int e1, const double* w) {
+  const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
+  if (e0 < m_end)
+    group_update(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, e0, m_end, s.k_move, s.c_move,
+                 s.first_move, s, w);
+  const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
+  if (f_begin < e1)
+    group_update(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, f_begin, e1, s.k_fix, s.c_fix,
+                 s.first_fix, s, w);
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
+}
+
+COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
+                         PoseLoop& L, const double* w) {
+  if (!loop_update_begin(v, bits, s, L)) return false;
+  loop_update_rows(v, f, bits, s, 0, v.n, w);
   return true;
 }
 
@@ -765,8 +794,9 @@ COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
 // every strain once per pass in a dense loop the compiler vectorises; a GPU thread, short of
 // memory, recomputes them instead (same numbers) and decides each pass in one scan
 // (loop_scan), deciding it a second time only where a strain lies within the tolerance.
-// tile_rows > 0 (a multiple of 32) walks each pass in tiles of that many rows, as the GPU's
-// lockstep kernel does with its shared-memory tiles, so the CPU tests that order too.
+// tile_rows > 0 (a multiple of 32) walks each strain pass in tiles of that many rows and moves
+// the sums in tiles of kWeightsTileRows, as the GPU's lockstep kernel does with its shared-
+// memory tiles, so the CPU tests that order too.
 COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           PoseSums& s, const double* w, PoseTotals& out, float* field,
                           double* delta = nullptr, int tile_rows = 0) {
@@ -788,7 +818,13 @@ COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const Pos
           loop_decide(v, bits, L, e0, e0 + step < v.n ? e0 + step : v.n, nullptr, nullptr);
       }
     }
-    loop_update(v, f, bits, s, L, w);
+    if (tile_rows > 0) {
+      if (loop_update_begin(v, bits, s, L))
+        for (int e0 = 0; e0 < v.n; e0 += kWeightsTileRows)
+          loop_update_rows(v, f, bits, s, e0, e0 + kWeightsTileRows < v.n ? e0 + kWeightsTileRows : v.n, w);
+    } else {
+      loop_update(v, f, bits, s, L, w);
+    }
   }
   loop_end(v, L, out);
   if (out.status != kPoseOk) return;
