@@ -416,9 +416,11 @@ COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseS
   L.peak = L.weighted = L.contact = 0.0;
 }
 
-// Starts pass `it`: remembers the set, checks for a zero-stiffness mode, factors and solves.
-// Returns false (and stops the loop) when the pose is finished without a new solution.
-COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, PoseLoop& L) {
+// Starts pass `it` up to its linear system: remembers the set, checks for a zero-stiffness
+// mode, and writes the pose's ndof x ndof stiffness (row-major, symmetric) into a and its load
+// into b. Returns false (and stops the loop) when the pose is finished without a new solution.
+COXA_HD bool loop_system(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, PoseLoop& L,
+                         double* a, double* b) {
   if (++L.it > v.max_iterations) {
     L.running = false;
     return false;
@@ -440,23 +442,40 @@ COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseS
     return false;
   }
   rotated_sum(s.k_move, s.k_fix, r, full);
-  double a[36];
   for (int i = 0; i < nd; ++i)
     for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
-  if (!cholesky_factor(a, nd)) {
-    L.status = kPoseSingular;
-    L.running = false;
-    return false;
-  }
-  double b[6];
   for (int i = 0; i < nd; ++i) b[i] = L.load[i];
-  cholesky_solve(a, nd, b);
-  for (int i = 0; i < 6; ++i) L.u[i] = i < nd ? b[i] : 0.0;
+  return true;
+}
+
+// The system of the pass could not be factored: the stiffness is not positive definite.
+COXA_HD void loop_singular(PoseLoop& L) {
+  L.status = kPoseSingular;
+  L.running = false;
+}
+
+// The pass's solution x (ndof values) becomes the pose's displacement, in both frames.
+COXA_HD void loop_take_solution(const PoseTablesView& v, const PoseFrame& f, PoseLoop& L, const double* x) {
+  const double* r = f.r;
+  for (int i = 0; i < 6; ++i) L.u[i] = i < v.ndof ? x[i] : 0.0;
   for (int i = 0; i < 3; ++i) {
     L.vm[i] = r[0 * 3 + i] * L.u[0] + r[1 * 3 + i] * L.u[1] + r[2 * 3 + i] * L.u[2];
     L.vm[3 + i] = r[0 * 3 + i] * L.u[3] + r[1 * 3 + i] * L.u[4] + r[2 * 3 + i] * L.u[5];
   }
   L.scale = 0.0;
+}
+
+// Starts pass `it` with the in-register factorization: the system, factored and solved.
+// Returns false (and stops the loop) when the pose is finished without a new solution.
+COXA_HD bool loop_solve(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, PoseLoop& L) {
+  double a[36], b[6];
+  if (!loop_system(v, f, s, L, a, b)) return false;
+  if (!cholesky_factor(a, v.ndof)) {
+    loop_singular(L);
+    return false;
+  }
+  cholesky_solve(a, v.ndof, b);
+  loop_take_solution(v, f, L, b);
   return true;
 }
 
