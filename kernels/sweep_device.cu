@@ -9,6 +9,7 @@
 #include "coxa/detail/pose_solve.hpp"
 #include "cuda_check.hpp"
 #include "pose_tiles.cuh"
+#include "sweep_cusolver.hpp"
 #include "sweep_device.hpp"
 
 namespace coxa::cuda {
@@ -96,6 +97,7 @@ struct DeviceSweep::Impl {
   float* h_fields = nullptr;
   cudaStream_t stream = nullptr;
   cudaEvent_t start = nullptr, stop = nullptr;
+  std::unique_ptr<CusolverPasses> cusolver;  // variant 10
 
   void* device_alloc(std::size_t n) {
     void* d = nullptr;
@@ -155,6 +157,7 @@ DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_
   COXA_CUDA_CHECK(cudaStreamCreateWithFlags(&m.stream, cudaStreamNonBlocking));
   COXA_CUDA_CHECK(cudaEventCreate(&m.start));
   COXA_CUDA_CHECK(cudaEventCreate(&m.stop));
+  if (m.variant == 10) m.cusolver = std::make_unique<CusolverPasses>(m.view, max_poses, m.stream);
 }
 
 DeviceSweep::~DeviceSweep() {
@@ -162,6 +165,7 @@ DeviceSweep::~DeviceSweep() {
   // Destructors must not throw: errors here are ignored (the process is tearing down).
   cudaSetDevice(m.device);
   if (m.stream) cudaStreamSynchronize(m.stream);
+  m.cusolver.reset();
   for (void* p : m.owned) cudaFree(p);
   if (m.h_poses) cudaFreeHost(m.h_poses);
   if (m.h_totals) cudaFreeHost(m.h_totals);
@@ -214,6 +218,9 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
       lockstep_pose_kernel<true, true, 5><<<blocks, kThreads, 0, m.stream>>>(
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
+    case 10:
+      m.cusolver->run(m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+      break;
     case 5:
       fused_pose_kernel<5><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
                                                               m.d_bits, m.d_totals, m.d_fields);
@@ -238,7 +245,9 @@ void DeviceSweep::wait() {
 
 const detail::PoseTotals* DeviceSweep::totals() const { return impl_->h_totals; }
 const float* DeviceSweep::fields() const { return impl_->h_fields; }
-std::size_t DeviceSweep::device_bytes() const { return impl_->bytes; }
+std::size_t DeviceSweep::device_bytes() const {
+  return impl_->bytes + (impl_->cusolver ? impl_->cusolver->device_bytes() : 0);
+}
 
 double DeviceSweep::kernel_ms() const {
   float ms = 0.0f;

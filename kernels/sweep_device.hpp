@@ -20,7 +20,9 @@ inline constexpr int kPoseDoubles = 12;
 // 6: the tiled weights pass, then the active-set passes with the block's poses in lockstep
 // and every pass's strain rows staged through shared memory (a scale pass and a decision pass);
 // 7: as 6, each pass decided in one scan (detail::loop_scan); 8: as 7, the sums moved to the
-// next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks.
+// next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks;
+// 10: as 8 with cuSOLVER's batched potrf/potrs solving each pass's systems between kernel
+// launches (sweep_cusolver.hpp; synchronous per chunk).
 inline constexpr int kDefaultKernelVariant = 4;
 
 class DeviceSweep {

@@ -6,7 +6,9 @@
 // says so and is skipped.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <random>
+#include <string>
 
 #include "coxa/backend.hpp"
 #include "coxa/ct_prepare.hpp"
@@ -73,11 +75,11 @@ int expect_same(const SweepRequest& req) {
   return ok;
 }
 
-TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
-  SKIP_WITHOUT_GPU();
+// Seeded random sockets, loads, cuts and grids; every trial compared pose by pose.
+void expect_same_on_random_trials(int trials) {
   std::mt19937 rng(20261213);
   std::uniform_real_distribution<double> angle(-30.0, 40.0), comp(-1.0, 1.0), offset(-2.0, 2.0);
-  for (int trial = 0; trial < 6; ++trial) {
+  for (int trial = 0; trial < trials; ++trial) {
     AnalyticHip hip;
     hip.rings = 10 + 6 * trial;
     hip.half_angle_deg = 70.0 + 3.0 * trial;
@@ -107,6 +109,29 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
     SCOPED_TRACE("trial " + std::to_string(trial));
     EXPECT_GT(expect_same(req), 0);
   }
+}
+
+TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
+  SKIP_WITHOUT_GPU();
+  expect_same_on_random_trials(6);
+}
+
+// Every kernel variant that gives answers - the in-register factorization in the lockstep and
+// per-thread kernels, and cuSOLVER's batched potrf/potrs (10) - against the CPU, so no solve
+// path goes unchecked whichever is the default (COXA_CUDA_KERNEL_VARIANT picks the variant).
+TEST(CudaSweep, EverySolvePathEqualsCpu) {
+  SKIP_WITHOUT_GPU();
+  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
+  const std::string saved = before ? before : "";
+  for (const char* variant : {"4", "6", "7", "8", "10"}) {
+    SCOPED_TRACE(std::string("kernel variant ") + variant);
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
+    expect_same_on_random_trials(3);
+  }
+  if (before)
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
+  else
+    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
 }
 
 TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {
