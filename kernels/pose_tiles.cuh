@@ -103,12 +103,6 @@ __device__ inline void tiled_pose_weights(const detail::PoseTablesView& v, const
   if (live) detail::activate_candidates(v, bits);
 }
 
-// Whether any of rows [e0, e1) (e0 a multiple of 32) changes between the current and next set.
-__device__ inline bool rows_change(const detail::PoseTablesView& v, const detail::PoseBits& bits, int e0, int e1) {
-  std::uint32_t any = 0;
-  for (int wi = e0 / 32; wi * 32 < e1; ++wi) any |= bits.active[wi * bits.stride] ^ bits.next[wi * bits.stride];
-  return any != 0;
-}
 
 // The active-set passes with the block's poses in lockstep: every pass walks the table in
 // tiles of kStrainTile rows that the block loads into shared memory together (coalesced),
@@ -176,9 +170,10 @@ __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::Pos
   } else {
     const bool move = go && detail::loop_update_begin(v, b, sums, L);
     if (__syncthreads_or(move))
-      for_each_weights_tile(v, smem.weights, [&](int e0, int e1) { return move && rows_change(v, b, e0, e1); },
+      for_each_weights_tile(v, smem.weights,
+                            [&](int e0, int e1) { return move && detail::rows_to_move(b, L.rebuild, e0, e1); },
                             [&](const detail::PoseTablesView& t, int e0, int e1) {
-                              detail::loop_update_rows(t, f, b, sums, e0, e1, nullptr);
+                              detail::loop_update_rows(t, f, b, sums, L.rebuild, e0, e1, nullptr);
                             });
   }
 }

@@ -384,6 +384,7 @@ struct PoseLoop {
   std::uint64_t seen[kPoseHistory];
   int n_seen, it, status;
   bool single, converged, running;
+  bool rebuild;  // this pass's sums are rebuilt over the next set, not moved (loop_update_begin)
   double u[6], vm[6];
   double scale, eps;  // of the current pass
   double min_abs;     // smallest |strain| of a candidate (loop_scan)
@@ -407,7 +408,7 @@ COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseS
   L.load[5] = arm[0] * F[1] - arm[1] * F[0];
   L.n_seen = 0;
   L.it = 0;
-  L.single = L.converged = false;
+  L.single = L.converged = L.rebuild = false;
   L.ambiguous = 0;
   L.rescans = L.reverts = 0;
   L.status = live && s.active == 0 ? kPoseNoSprings : kPoseOk;
@@ -682,7 +683,7 @@ COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, cons
 
 // Ends pass `it` as solve_contact does (no contact, converged, boundary tie, cycle, single-
 // change fallback). Returns whether the loop goes on, the sums then to be moved to the next set
-// by loop_update_rows over every row.
+// (or rebuilt over it, L.rebuild) by loop_update_rows over every row.
 COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, PoseSums& s, PoseLoop& L) {
   if (L.single && L.tally.changes > 0) flip_worst_only(v, bits, s, L);
   if (L.tally.n_next == 0) {
@@ -714,24 +715,31 @@ COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, Po
     L.seen[0] = s.set_hash;
     flip_worst_only(v, bits, s, L);
   }
+  // Moving the sums costs a row per change, rebuilding them a row per spring of the next set:
+  // the cheaper is taken (a first pass typically drops most springs). Every backend makes the
+  // same choice, so they add the same terms.
+  L.rebuild = L.tally.changes > L.tally.n_next;
+  if (L.rebuild) clear_sums(s);
   return true;
 }
 
 // Moves the sums of rows [e0, e1) of one group (moving or fixed; (hx, hy, hz) its head centre)
-// from the current set to the next (the seed's subtract-K_e update), densely over each word in
-// row order so that a GPU warp's table reads are broadcasts.
+// from the current set to the next (the seed's subtract-K_e update), or with `rebuild` adds the
+// next set's rows to cleared sums; densely over each word in row order so that a GPU warp's
+// table reads are broadcasts.
 COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
-                          int e0, int e1, double* k, double* c, double* first, PoseSums& s, const double* w) {
+                          bool rebuild, int e0, int e1, double* k, double* c, double* first, PoseSums& s,
+                          const double* w) {
   GroupSums g;
   clear_group(g);
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t nx = bits.next[wi * bits.stride];
-    const std::uint32_t diff = bits.active[wi * bits.stride] ^ nx;
-    if (!diff) continue;
+    const std::uint32_t rows = rebuild ? nx : bits.active[wi * bits.stride] ^ nx;
+    if (!rows) continue;
     const int b0 = wi * 32 > e0 ? wi * 32 : e0, b1 = wi * 32 + 32 < e1 ? wi * 32 + 32 : e1;
     for (int e = b0; e < b1; ++e) {
       const int bit = e & 31;
-      if (!((diff >> bit) & 1u)) continue;
+      if (!((rows >> bit) & 1u)) continue;
       const double we = w ? w[e] : weight_at(v, hx, hy, hz, e);
       add_row<true>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
     }
@@ -739,25 +747,35 @@ COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double 
   flush_group(g, true, k, c, first, s);
 }
 
+// Rows [e0, e1) (e0 a multiple of 32) whose sums a pass moves (or rebuilds): any in the words?
+COXA_HD bool rows_to_move(const PoseBits& bits, bool rebuild, int e0, int e1) {
+  std::uint32_t any = 0;
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
+    const std::uint32_t nx = bits.next[wi * bits.stride];
+    any |= rebuild ? nx : bits.active[wi * bits.stride] ^ nx;
+  }
+  return any != 0;
+}
+
 // The sums moved to the next set over rows [e0, e1) (e0 a multiple of 32), then the active
 // words of those rows set to the next ones. A GPU block calls it once per shared-memory tile.
 COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
-                              int e0, int e1, const double* w) {
+                              bool rebuild, int e0, int e1, const double* w) {
   const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
   if (e0 < m_end)
-    group_update(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, e0, m_end, s.k_move, s.c_move,
-                 s.first_move, s, w);
+    group_update(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, m_end, s.k_move,
+                 s.c_move, s.first_move, s, w);
   const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
   if (f_begin < e1)
-    group_update(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, f_begin, e1, s.k_fix, s.c_fix,
-                 s.first_fix, s, w);
+    group_update(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
+                 s.c_fix, s.first_fix, s, w);
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
 }
 
 COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
                          PoseLoop& L, const double* w) {
   if (!loop_update_begin(v, bits, s, L)) return false;
-  loop_update_rows(v, f, bits, s, 0, v.n, w);
+  loop_update_rows(v, f, bits, s, L.rebuild, 0, v.n, w);
   return true;
 }
 
@@ -840,7 +858,7 @@ COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const Pos
     if (tile_rows > 0) {
       if (loop_update_begin(v, bits, s, L))
         for (int e0 = 0; e0 < v.n; e0 += kWeightsTileRows)
-          loop_update_rows(v, f, bits, s, e0, e0 + kWeightsTileRows < v.n ? e0 + kWeightsTileRows : v.n, w);
+          loop_update_rows(v, f, bits, s, L.rebuild, e0, e0 + kWeightsTileRows < v.n ? e0 + kWeightsTileRows : v.n, w);
     } else {
       loop_update(v, f, bits, s, L, w);
     }
