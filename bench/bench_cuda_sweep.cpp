@@ -27,11 +27,12 @@ double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-// FP64 flops of one pose in detail::pose_weights + pose_iterate: per triangle 20 for its
-// weight; per candidate 6 for the moments and 84 for the two 21-entry sums; per iteration and
-// candidate 2 x 12 for the two strain passes; 14 per active triangle for the pressures.
+// FP64 flops of one pose, the least the per-pose code does (a lower bound: the sums moved at
+// the end of each pass are not counted): per triangle 20 for its weight; per candidate 6 for
+// the moments and 84 for the two 21-entry sums; per iteration and candidate 12 for the strain
+// scan; 14 per active triangle for the pressures.
 double flops_per_pose(double n, double candidates, double iterations) {
-  return 20.0 * n + 90.0 * candidates + 24.0 * candidates * iterations + 14.0 * candidates;
+  return 20.0 * n + 90.0 * candidates + 12.0 * candidates * iterations + 14.0 * candidates;
 }
 
 std::vector<double> axis(std::size_t count) {
