@@ -4,6 +4,7 @@
 // strains within the tolerance (the exact decision pass runs again).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -111,6 +112,67 @@ TEST(PoseScan, RevertsTheChangesOfSpringsWithinTheTolerance) {
   EXPECT_GT(c.ok, c.poses / 2);
   EXPECT_GT(c.reverts, 0);  // the revert path ran
   EXPECT_LT(c.rescans, c.passes / 2) << c.rescans << " of " << c.passes;  // and mostly sufficed
+}
+
+// The GPU's tiled update skips the tiles that detail::rows_to_move reports as unchanged: the
+// sums and active sets must come out as if every tile had been visited.
+TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
+  const Socket s = socket(24);
+  const MechanicsParams params = mechanics_params(Config{}, s.model);
+  const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
+  const detail::PoseTablesView v = tables.view();
+  const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+  int skipped = 0, visited = 0, passes = 0;
+  for (const Pose& pose : random_poses(3, 12)) {
+    double r[9], t[3];
+    pose_transform(pose, r, t);
+    const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
+    std::vector<std::uint32_t> bits_a(3 * words), bits_b(3 * words);
+    const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
+    const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+    detail::PoseSums sa, sb;
+    detail::pose_weights(v, f, a, true, sa, nullptr);
+    detail::pose_weights(v, f, b, true, sb, nullptr);
+    detail::PoseLoop la, lb;
+    detail::loop_begin(v, f, sa, true, la);
+    detail::loop_begin(v, f, sb, true, lb);
+    while (la.running && detail::loop_solve(v, f, sa, la)) {
+      ASSERT_TRUE(lb.running && detail::loop_solve(v, f, sb, lb));
+      for (detail::PoseLoop* L : {&la, &lb}) {
+        const detail::PoseBits& bits = L == &la ? a : b;
+        detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
+        detail::loop_scan(v, bits, *L, 0, v.n);
+        ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
+      }
+      const bool go_a = detail::loop_update_begin(v, a, sa, la);
+      ASSERT_EQ(go_a, detail::loop_update_begin(v, b, sb, lb));
+      if (!go_a) break;
+      ++passes;
+      for (int e0 = 0; e0 < v.n; e0 += detail::kWeightsTileRows) {
+        const int e1 = std::min(v.n, e0 + detail::kWeightsTileRows);
+        detail::loop_update_rows(v, f, a, sa, la.rebuild, e0, e1, nullptr);  // every tile
+        if (detail::rows_to_move(b, lb.rebuild, e0, e1)) {                   // as the GPU
+          detail::loop_update_rows(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
+          ++visited;
+        } else {
+          ++skipped;
+        }
+      }
+      ASSERT_EQ(bits_a, bits_b);
+      for (int i = 0; i < 21; ++i) {
+        ASSERT_EQ(sa.k_move[i], sb.k_move[i]);
+        ASSERT_EQ(sa.k_fix[i], sb.k_fix[i]);
+        ASSERT_EQ(sa.c_move[i], sb.c_move[i]);
+        ASSERT_EQ(sa.c_fix[i], sb.c_fix[i]);
+      }
+      ASSERT_EQ(sa.area, sb.area);
+      ASSERT_EQ(sa.set_hash, sb.set_hash);
+      ASSERT_EQ(sa.active, sb.active);
+    }
+  }
+  EXPECT_GT(passes, 12);
+  EXPECT_GT(skipped, 0);  // later passes change few springs: most tiles are skipped
+  EXPECT_GT(visited, 0);
 }
 
 TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {
