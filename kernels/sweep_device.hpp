@@ -23,7 +23,7 @@ inline constexpr int kPoseDoubles = 12;
 // next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks;
 // 10: as 8 with cuSOLVER's batched potrf/potrs solving each pass's systems between kernel
 // launches (sweep_cusolver.hpp; synchronous per chunk).
-inline constexpr int kDefaultKernelVariant = 4;
+inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
 
 class DeviceSweep {
  public:

@@ -26,12 +26,12 @@ cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >"$OUT/kernels.sass" 2>&1 && \
   awk '/Function :/{name=$3} /LDL|STL/{n[name]++} END{for (k in n) print "local memory instructions:", n[k], k}' "$OUT/kernels.sass"
 cd build/gpu
 ./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
-for variant in ${COXA_CHECK_VARIANTS:-1 2 5}; do  # every kernel variant gives the CPU's answers
+for variant in ${COXA_CHECK_VARIANTS:-1 2 5 9}; do  # every kernel variant gives the CPU's answers
   COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
 # COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants).
-for pair in ${COXA_CHECK_SANITIZE:-memcheck:4 racecheck:2 memcheck:2}; do
+for pair in ${COXA_CHECK_SANITIZE:-memcheck:8 racecheck:8 memcheck:10}; do
   tool=${pair%%:*}; variant=${pair##*:}
   COXA_CUDA_KERNEL_VARIANT=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
     --error-exitcode 9 ./tests/coxa_unit_tests --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' \
