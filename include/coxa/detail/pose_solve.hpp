@@ -571,6 +571,22 @@ COXA_HD void decide_word(const PoseTablesView& v, const PoseBits& bits, PassTall
   bits.next[wi * bits.stride] = nx;
 }
 
+// The decision passes' walk over the words of rows [e0, e1): fn(wi, c, b0, b1) for each word
+// with candidates (c its candidate bits, [b0, b1) its rows); a word without any gets an empty
+// next word.
+template <class Fn>
+COXA_HD void for_each_candidate_word(const PoseTablesView& v, const PoseBits& bits, int e0, int e1, Fn&& fn) {
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
+    const std::uint32_t c = bits.candidate[wi * bits.stride];
+    if (!c) {
+      bits.next[wi * bits.stride] = 0u;
+      continue;
+    }
+    const int b0 = wi * 32;
+    fn(wi, c, b0, b0 + 32 < v.n ? b0 + 32 : v.n);
+  }
+}
+
 // Pass 2 over rows [e0, e1): the next set, what changes, the largest change.
 COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop& L, int e0, int e1,
                          const double* w, const double* delta) {
@@ -578,15 +594,9 @@ COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop
   const double eps = L.eps;
   const bool cached = delta && w;
   PassTally t = L.tally;
-  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
-    const std::uint32_t c = bits.candidate[wi * bits.stride];
-    if (!c) {
-      bits.next[wi * bits.stride] = 0u;
-      continue;
-    }
+  for_each_candidate_word(v, bits, e0, e1, [&](int wi, std::uint32_t c, int b0, int b1) {
     // Branch-free over the word: kept = (d > eps) or (active and d >= -eps).
     std::uint32_t above = 0, holds = 0;
-    const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
     const auto mark = [&](int e, double d) {
       above |= static_cast<std::uint32_t>(d > eps) << (e - b0);
       holds |= static_cast<std::uint32_t>(d >= -eps) << (e - b0);
@@ -597,7 +607,7 @@ COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop
       word_strains(v, b0, b1, c, u, vm, mark);
     decide_word<false>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm,
                        cached ? delta : nullptr);
-  }
+  });
   L.tally = t;
 }
 
@@ -620,14 +630,8 @@ COXA_HD void loop_scan(const PoseTablesView& v, const PoseBits& bits, PoseLoop& 
   const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);
   double scale = L.scale, min_abs = L.min_abs;
   PassTally t = L.tally;
-  for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
-    const std::uint32_t c = bits.candidate[wi * bits.stride];
-    if (!c) {
-      bits.next[wi * bits.stride] = 0u;
-      continue;
-    }
+  for_each_candidate_word(v, bits, e0, e1, [&](int wi, std::uint32_t c, int b0, int b1) {
     std::uint32_t above = 0, holds = 0;
-    const int b0 = wi * 32, b1 = b0 + 32 < v.n ? b0 + 32 : v.n;
     word_strains(v, b0, b1, c, u, vm, [&](int e, double d) {
       const double a = fabs(d);
       scale = max_of(scale, a);
@@ -636,7 +640,7 @@ COXA_HD void loop_scan(const PoseTablesView& v, const PoseBits& bits, PoseLoop& 
       holds |= static_cast<std::uint32_t>(d >= 0.0) << (e - b0);
     });
     decide_word<true>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm, nullptr);
-  }
+  });
   L.scale = scale;
   L.min_abs = min_abs;
   L.tally = t;
