@@ -91,14 +91,22 @@ __device__ void for_each_weights_tile(const detail::PoseTablesView& v, WeightsTi
   __syncthreads();  // the last tile is consumed before the caller reuses the shared memory
 }
 
-__device__ inline void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+// kTwoWalks: the stiffness sums in two walks over each tile (detail::SumsPart), 21
+// accumulators at a time instead of 42, the weights computed in both.
+template <bool kTwoWalks = false>
+__device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
                                    const detail::PoseBits& bits, detail::PoseSums& s, bool live,
                                    WeightsTile& tile) {
   detail::clear_sums(s);
   if (live) detail::clear_candidates(v, bits);
   for_each_weights_tile(v, tile, [&](int, int) { return live; },
                         [&](const detail::PoseTablesView& t, int e0, int e1) {
-                          detail::weights_over<true>(t, f, bits, s, e0, e1, nullptr);
+                          if (kTwoWalks) {
+                            detail::weights_over<true, detail::kStiffnessSums>(t, f, bits, s, e0, e1, nullptr);
+                            detail::weights_over<true, detail::kCheckSums>(t, f, bits, s, e0, e1, nullptr);
+                          } else {
+                            detail::weights_over<true>(t, f, bits, s, e0, e1, nullptr);
+                          }
                         });
   if (live) detail::activate_candidates(v, bits);
 }
@@ -141,8 +149,9 @@ union LockstepShared {
 // exact decision pass only when a pose needs it; without it, a scale pass and a decision pass
 // (pose_iterate's cached path, kept to measure what the scan saves). Then the sums move to the
 // next set over shared-memory tiles (kTiledUpdate; tiles where no pose of the block changes a
-// spring are skipped) or by each thread reading the rows it changes from L2.
-template <bool kScan, bool kTiledUpdate>
+// spring are skipped) or by each thread reading the rows it changes from L2. kTwoWalks: as in
+// tiled_pose_weights.
+template <bool kScan, bool kTiledUpdate, bool kTwoWalks = false>
 __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::PoseFrame& f,
                               const detail::PoseBits& b, detail::PoseSums& sums, detail::PoseLoop& L, bool go,
                               LockstepShared& smem) {
@@ -173,7 +182,13 @@ __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::Pos
       for_each_weights_tile(v, smem.weights,
                             [&](int e0, int e1) { return move && detail::rows_to_move(b, L.rebuild, e0, e1); },
                             [&](const detail::PoseTablesView& t, int e0, int e1) {
-                              detail::loop_update_rows(t, f, b, sums, L.rebuild, e0, e1, nullptr);
+                              if (kTwoWalks) {
+                                detail::loop_update_rows<detail::kStiffnessSums>(t, f, b, sums, L.rebuild, e0, e1,
+                                                                                 nullptr);
+                                detail::loop_update_rows<detail::kCheckSums>(t, f, b, sums, L.rebuild, e0, e1, nullptr);
+                              } else {
+                                detail::loop_update_rows(t, f, b, sums, L.rebuild, e0, e1, nullptr);
+                              }
                             });
   }
 }

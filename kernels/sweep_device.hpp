@@ -22,7 +22,8 @@ inline constexpr int kPoseDoubles = 12;
 // 7: as 6, each pass decided in one scan (detail::loop_scan); 8: as 7, the sums moved to the
 // next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks;
 // 10: as 8 with cuSOLVER's batched potrf/potrs solving each pass's systems between kernel
-// launches (sweep_cusolver.hpp; synchronous per chunk).
+// launches (sweep_cusolver.hpp; synchronous per chunk); 11: as 8 with the stiffness sums added
+// in two walks over each tile (21 accumulators at a time; same sums to the bit).
 inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
 
 class DeviceSweep {

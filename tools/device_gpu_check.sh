@@ -5,7 +5,8 @@
 # the pose kernel, and the GPU sweep benchmark. Logs and JSON land in $OUT.
 # Usage (from the repository root, .device carried): tools/device_gpu_check.sh [bench args]
 # COXA_CHECK_VARIANTS="2 6" picks the variants whose equivalence tests run besides the default;
-# COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant).
+# COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant);
+# COXA_CHECK_NCU=1 adds an Nsight Compute profile of the default kernel.
 set -uo pipefail
 OUT=${OUT:-/tmp/coxa-out}
 mkdir -p "$OUT"
@@ -22,8 +23,10 @@ cmake --build build/gpu -j16 --target coxa coxa_unit_tests coxa_bench_cuda_sweep
 grep -E "registers|stack frame" "$OUT/build.log" | sort -u | head -6
 echo "build: $(( $(date +%s) - t0 )) s"
 # Local-memory traffic in the pose kernels (LDL/STL in the hot loops is what to look for).
-cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >"$OUT/kernels.sass" 2>&1 && \
-  awk '/Function :/{name=$3} /LDL|STL/{n[name]++} END{for (k in n) print "local memory instructions:", n[k], k}' "$OUT/kernels.sass"
+# The SASS comes back compressed (the whole file is over the 16 MB a returned file may have).
+cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >/tmp/kernels.sass 2>&1 && \
+  awk '/Function :/{name=$3} /LDL|STL/{n[name]++} END{for (k in n) print "local memory instructions:", n[k], k}' /tmp/kernels.sass && \
+  gzip -c /tmp/kernels.sass >"$OUT/kernels.sass.gz"
 cd build/gpu
 ./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
 for variant in ${COXA_CHECK_VARIANTS:-1 2 5 9}; do  # every kernel variant gives the CPU's answers
@@ -41,3 +44,11 @@ for pair in ${COXA_CHECK_SANITIZE:-memcheck:8 racecheck:8 memcheck:10}; do
 done
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
 echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
+# COXA_CHECK_NCU=1: Nsight Compute on one launch of the default kernel at 100k poses (where the
+# time goes: stall reasons, occupancy, throughput).
+if [ -n "${COXA_CHECK_NCU:-}" ]; then
+  timeout 150 ncu --kernel-name regex:lockstep --launch-count 1 --section SpeedOfLight --section WarpStateStats \
+    --section Occupancy --section LaunchStats ./bench/coxa_bench_cuda_sweep --poses 100000 --variants 8 --cpu-poses 16 \
+    >"$OUT/ncu.txt" 2>&1
+  grep -E "Duration|Throughput|Stall|Occupancy|Registers|Warp Cycles|Issued" "$OUT/ncu.txt" | head -40
+fi

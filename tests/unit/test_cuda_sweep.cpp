@@ -123,7 +123,7 @@ TEST(CudaSweep, EverySolvePathEqualsCpu) {
   SKIP_WITHOUT_GPU();
   const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
   const std::string saved = before ? before : "";
-  for (const char* variant : {"4", "6", "7", "8", "10"}) {
+  for (const char* variant : {"4", "6", "7", "8", "10", "11"}) {
     SCOPED_TRACE(std::string("kernel variant ") + variant);
     ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
     expect_same_on_random_trials(3);

@@ -175,6 +175,78 @@ TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
   EXPECT_GT(visited, 0);
 }
 
+void expect_same_sums(const detail::PoseSums& a, const detail::PoseSums& b) {
+  for (int i = 0; i < 21; ++i) {
+    EXPECT_EQ(a.k_move[i], b.k_move[i]) << i;
+    EXPECT_EQ(a.k_fix[i], b.k_fix[i]) << i;
+    EXPECT_EQ(a.c_move[i], b.c_move[i]) << i;
+    EXPECT_EQ(a.c_fix[i], b.c_fix[i]) << i;
+  }
+  EXPECT_EQ(a.area, b.area);
+  EXPECT_EQ(a.second, b.second);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(a.first_move[i], b.first_move[i]);
+    EXPECT_EQ(a.first_fix[i], b.first_fix[i]);
+  }
+  EXPECT_EQ(a.active, b.active);
+  EXPECT_EQ(a.set_hash, b.set_hash);
+}
+
+// The GPU variant that adds the stiffness sums in two walks per tile (detail::SumsPart) must
+// give the one-walk sums to the bit, for the weights pass and for a pass's update.
+TEST(PoseScan, TwoWalksOverATileGiveTheSameSumsToTheBit) {
+  const Socket s = socket(24);
+  const MechanicsParams params = mechanics_params(Config{}, s.model);
+  const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
+  const detail::PoseTablesView v = tables.view();
+  const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+  const int tile = detail::kWeightsTileRows;
+  int updates = 0;
+  for (const Pose& pose : random_poses(9, 8)) {
+    double r[9], t[3];
+    pose_transform(pose, r, t);
+    const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
+    std::vector<std::uint32_t> bits_a(3 * words, 0u), bits_b(3 * words, 0u);
+    const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
+    const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+    detail::PoseSums sa, sb;
+    detail::clear_sums(sa);
+    detail::clear_sums(sb);
+    for (int e0 = 0; e0 < v.n; e0 += tile) {
+      const int e1 = std::min(v.n, e0 + tile);
+      detail::weights_over<true>(v, f, a, sa, e0, e1, nullptr);
+      detail::weights_over<true, detail::kStiffnessSums>(v, f, b, sb, e0, e1, nullptr);
+      detail::weights_over<true, detail::kCheckSums>(v, f, b, sb, e0, e1, nullptr);
+    }
+    detail::activate_candidates(v, a);
+    detail::activate_candidates(v, b);
+    ASSERT_EQ(bits_a, bits_b);
+    expect_same_sums(sa, sb);
+    // One pass's update both ways (after the same solve and scan).
+    detail::PoseLoop la, lb;
+    detail::loop_begin(v, f, sa, true, la);
+    detail::loop_begin(v, f, sb, true, lb);
+    if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) continue;
+    for (detail::PoseLoop* L : {&la, &lb}) {
+      const detail::PoseBits& bits = L == &la ? a : b;
+      detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
+      detail::loop_scan(v, bits, *L, 0, v.n);
+      ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
+    }
+    if (!detail::loop_update_begin(v, a, sa, la) || !detail::loop_update_begin(v, b, sb, lb)) continue;
+    for (int e0 = 0; e0 < v.n; e0 += tile) {
+      const int e1 = std::min(v.n, e0 + tile);
+      detail::loop_update_rows(v, f, a, sa, la.rebuild, e0, e1, nullptr);
+      detail::loop_update_rows<detail::kStiffnessSums>(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
+      detail::loop_update_rows<detail::kCheckSums>(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
+    }
+    ASSERT_EQ(bits_a, bits_b);
+    expect_same_sums(sa, sb);
+    ++updates;
+  }
+  EXPECT_GT(updates, 4);
+}
+
 TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {
   const Socket s = socket(20);
   Config config;

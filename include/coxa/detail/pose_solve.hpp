@@ -168,19 +168,26 @@ COXA_HD void clear_group(GroupSums& g) {
   g.hash = 0;
 }
 
+// Which sums a walk over rows adds: all of them, or (two walks over the same rows, so that a
+// GPU thread holds 21 accumulators at a time instead of 42) first the stiffness with the
+// moments, set membership and candidate bits, then the check springs' stiffness. Every sum sees
+// the same additions in the same order either way, so the results are the same to the bit.
+enum SumsPart : int { kAllSums = 0, kStiffnessSums = 1, kCheckSums = 2 };
+
 // Adds (sign = +1) or removes (-1) row e with spring weight w: sign * w * (Khat_e, Kcheck_e)
-// when kAssemble, and the area moments and set membership.
-template <bool kAssemble>
+// when kAssemble, and the area moments and set membership (those parts that kPart names).
+template <bool kAssemble, int kPart = kAllSums>
 COXA_HD void add_row(const PoseTablesView& v, int e, double w, double sign, GroupSums& g) {
   if (kAssemble) {
     const double sw = sign * w;
     const double* kh = v.k_hat + e * v.k_row_stride;
     const double* kc = v.k_check + e * v.k_row_stride;
     for (int i = 0; i < 21; ++i) {
-      g.k[i] += sw * kh[i];
-      g.c[i] += sw * kc[i];
+      if (kPart != kCheckSums) g.k[i] += sw * kh[i];
+      if (kPart != kStiffnessSums) g.c[i] += sw * kc[i];
     }
   }
+  if (kPart == kCheckSums) return;
   const double a = sign * v.area_mm2[e];
   g.area += a;
   g.f0 += a * v.cx[e];
@@ -191,12 +198,14 @@ COXA_HD void add_row(const PoseTablesView& v, int e, double w, double sign, Grou
   g.hash ^= v.set_key[e];
 }
 
+template <int kPart = kAllSums>
 COXA_HD void flush_group(const GroupSums& g, bool assembled, double* k, double* c, double* first, PoseSums& s) {
   if (assembled)
     for (int i = 0; i < 21; ++i) {
-      k[i] += g.k[i];
-      c[i] += g.c[i];
+      if (kPart != kCheckSums) k[i] += g.k[i];
+      if (kPart != kStiffnessSums) c[i] += g.c[i];
     }
+  if (kPart == kCheckSums) return;
   s.area += g.area;
   first[0] += g.f0;
   first[1] += g.f1;
@@ -299,7 +308,7 @@ enum PoseStatus : int {
 // Weights of triangles [e0, e1) of one group (all moving or all fixed; hc = the head centre
 // in that group's frame). Accumulates into local copies (so the compiler need not assume the
 // sums alias the tables) and ORs the candidate bits into their words.
-template <bool kAssemble>
+template <bool kAssemble, int kPart = kAllSums>
 COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
                            double* k, double* c, double* first, PoseSums& s,
                            std::uint32_t* candidate, long long stride, double* w_out) {
@@ -308,33 +317,33 @@ COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, in
   std::uint32_t word = 0;
   for (int e = e0; e < e1; ++e) {
     const double w = weight_from(v, hc, e);
-    if (w_out) w_out[e] = w;
+    if (kPart != kCheckSums && w_out) w_out[e] = w;
     if (w > 0.0) {
       word |= 1u << (e & 31);
-      add_row<kAssemble>(v, e, w, 1.0, g);
+      add_row<kAssemble, kPart>(v, e, w, 1.0, g);
     }
     if ((e & 31) == 31 || e + 1 == e1) {
-      candidate[(e >> 5) * stride] |= word;
+      if (kPart != kCheckSums) candidate[(e >> 5) * stride] |= word;
       word = 0;
     }
   }
-  flush_group(g, kAssemble, k, c, first, s);
+  flush_group<kPart>(g, kAssemble, k, c, first, s);
 }
 
 // Weights (and, with kAssemble, the stiffness sums) of rows [e0, e1), each group against the
 // head centre in its own frame. A GPU block calls it once per shared-memory tile with a view
 // that points into the tile; pose_weights calls it once for the whole table.
-template <bool kAssemble>
+template <bool kAssemble, int kPart = kAllSums>
 COXA_HD void weights_over(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           PoseSums& s, int e0, int e1, double* w_out) {
   const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
   if (e0 < m_end)
-    group_weights<kAssemble>(v, f.head_moving, e0, m_end, s.k_move, s.c_move, s.first_move, s,
-                             bits.candidate, bits.stride, w_out);
+    group_weights<kAssemble, kPart>(v, f.head_moving, e0, m_end, s.k_move, s.c_move, s.first_move, s,
+                                    bits.candidate, bits.stride, w_out);
   const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
   if (f_begin < e1)
-    group_weights<kAssemble>(v, f.head_fixed, f_begin, e1, s.k_fix, s.c_fix, s.first_fix, s,
-                             bits.candidate, bits.stride, w_out);
+    group_weights<kAssemble, kPart>(v, f.head_fixed, f_begin, e1, s.k_fix, s.c_fix, s.first_fix, s,
+                                    bits.candidate, bits.stride, w_out);
 }
 
 // Before the weights pass: no candidate yet. After it: every candidate starts active.
@@ -731,6 +740,7 @@ COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, Po
 // from the current set to the next (the seed's subtract-K_e update), or with `rebuild` adds the
 // next set's rows to cleared sums; densely over each word in row order so that a GPU warp's
 // table reads are broadcasts.
+template <int kPart = kAllSums>
 COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
                           bool rebuild, int e0, int e1, double* k, double* c, double* first, PoseSums& s,
                           const double* w) {
@@ -745,10 +755,10 @@ COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double 
       const int bit = e & 31;
       if (!((rows >> bit) & 1u)) continue;
       const double we = w ? w[e] : weight_at(v, hx, hy, hz, e);
-      add_row<true>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
+      add_row<true, kPart>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
     }
   }
-  flush_group(g, true, k, c, first, s);
+  flush_group<kPart>(g, true, k, c, first, s);
 }
 
 // Rows [e0, e1) (e0 a multiple of 32) whose sums a pass moves (or rebuilds): any in the words?
@@ -762,17 +772,20 @@ COXA_HD bool rows_to_move(const PoseBits& bits, bool rebuild, int e0, int e1) {
 }
 
 // The sums moved to the next set over rows [e0, e1) (e0 a multiple of 32), then the active
-// words of those rows set to the next ones. A GPU block calls it once per shared-memory tile.
+// words of those rows set to the next ones. A GPU block calls it once per shared-memory tile
+// (with kStiffnessSums then kCheckSums for the two-walk variant: the second sets the words).
+template <int kPart = kAllSums>
 COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
                               bool rebuild, int e0, int e1, const double* w) {
   const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
   if (e0 < m_end)
-    group_update(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, m_end, s.k_move,
+    group_update<kPart>(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, m_end, s.k_move,
                  s.c_move, s.first_move, s, w);
   const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
   if (f_begin < e1)
-    group_update(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
+    group_update<kPart>(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
                  s.c_fix, s.first_fix, s, w);
+  if (kPart == kStiffnessSums) return;  // the check half follows over the same rows
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
 }
 
