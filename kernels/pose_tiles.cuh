@@ -91,23 +91,33 @@ __device__ void for_each_weights_tile(const detail::PoseTablesView& v, WeightsTi
   __syncthreads();  // the last tile is consumed before the caller reuses the shared memory
 }
 
-// kTwoWalks: the stiffness sums in two walks over each tile (detail::SumsPart), 21
-// accumulators at a time instead of 42, the weights computed in both.
-template <bool kTwoWalks = false>
+// How a tiled pass adds to the pose's sums: a group's local sums per tile, added to the pose's
+// at the end of each tile (kSumsPerTile); the same in two walks per tile, 21 stiffness
+// accumulators at a time (kSumsInTwoWalks, detail::SumsPart); or one group's local sums kept
+// across the tiles and added when the group ends (kSumsAcrossTiles, detail::GroupWalk), so the
+// pose's sums are not touched inside the tile loops.
+enum TiledSums : int { kSumsPerTile = 0, kSumsInTwoWalks = 1, kSumsAcrossTiles = 2 };
+
+template <int kSums = kSumsPerTile>
 __device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
                                    const detail::PoseBits& bits, detail::PoseSums& s, bool live,
                                    WeightsTile& tile) {
   detail::clear_sums(s);
   if (live) detail::clear_candidates(v, bits);
+  detail::GroupWalk walk;
+  detail::walk_begin(walk);
   for_each_weights_tile(v, tile, [&](int, int) { return live; },
                         [&](const detail::PoseTablesView& t, int e0, int e1) {
-                          if (kTwoWalks) {
+                          if (kSums == kSumsAcrossTiles) {
+                            detail::walk_weights(t, f, bits, s, walk, e0, e1);
+                          } else if (kSums == kSumsInTwoWalks) {
                             detail::weights_over<true, detail::kStiffnessSums>(t, f, bits, s, e0, e1, nullptr);
                             detail::weights_over<true, detail::kCheckSums>(t, f, bits, s, e0, e1, nullptr);
                           } else {
                             detail::weights_over<true>(t, f, bits, s, e0, e1, nullptr);
                           }
                         });
+  if (kSums == kSumsAcrossTiles && live) detail::walk_end(walk, s);
   if (live) detail::activate_candidates(v, bits);
 }
 
@@ -149,9 +159,9 @@ union LockstepShared {
 // exact decision pass only when a pose needs it; without it, a scale pass and a decision pass
 // (pose_iterate's cached path, kept to measure what the scan saves). Then the sums move to the
 // next set over shared-memory tiles (kTiledUpdate; tiles where no pose of the block changes a
-// spring are skipped) or by each thread reading the rows it changes from L2. kTwoWalks: as in
+// spring are skipped) or by each thread reading the rows it changes from L2. kSums: as in
 // tiled_pose_weights.
-template <bool kScan, bool kTiledUpdate, bool kTwoWalks = false>
+template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile>
 __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::PoseFrame& f,
                               const detail::PoseBits& b, detail::PoseSums& sums, detail::PoseLoop& L, bool go,
                               LockstepShared& smem) {
@@ -178,11 +188,15 @@ __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::Pos
     if (go) detail::loop_update(v, f, b, sums, L, nullptr);
   } else {
     const bool move = go && detail::loop_update_begin(v, b, sums, L);
+    detail::GroupWalk walk;
+    detail::walk_begin(walk);
     if (__syncthreads_or(move))
       for_each_weights_tile(v, smem.weights,
                             [&](int e0, int e1) { return move && detail::rows_to_move(b, L.rebuild, e0, e1); },
                             [&](const detail::PoseTablesView& t, int e0, int e1) {
-                              if (kTwoWalks) {
+                              if (kSums == kSumsAcrossTiles) {
+                                detail::walk_update(t, f, b, sums, L.rebuild, walk, e0, e1);
+                              } else if (kSums == kSumsInTwoWalks) {
                                 detail::loop_update_rows<detail::kStiffnessSums>(t, f, b, sums, L.rebuild, e0, e1,
                                                                                  nullptr);
                                 detail::loop_update_rows<detail::kCheckSums>(t, f, b, sums, L.rebuild, e0, e1, nullptr);
@@ -190,6 +204,7 @@ __device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::Pos
                                 detail::loop_update_rows(t, f, b, sums, L.rebuild, e0, e1, nullptr);
                               }
                             });
+    if (kSums == kSumsAcrossTiles && move) detail::walk_end(walk, sums);
   }
 }
 

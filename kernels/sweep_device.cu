@@ -62,7 +62,7 @@ tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, in
 
 // The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass);
 // kMinBlocks: resident blocks of 128 threads per SM the registers are capped for.
-template <bool kScan, bool kTiledUpdate, int kMinBlocks, bool kTwoWalks = false>
+template <bool kScan, bool kTiledUpdate, int kMinBlocks, int kSums = kSumsPerTile>
 __global__ void __launch_bounds__(128, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
@@ -70,12 +70,12 @@ lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
   __shared__ __align__(16) LockstepShared smem;
   const PoseThread th = pose_thread(v, poses, count, bits);
   detail::PoseSums sums;
-  tiled_pose_weights<kTwoWalks>(v, th.frame, th.bits, sums, th.live, smem.weights);
+  tiled_pose_weights<kSums>(v, th.frame, th.bits, sums, th.live, smem.weights);
   detail::PoseLoop L;
   detail::loop_begin(v, th.frame, sums, th.live, L);
   while (__syncthreads_or(L.running)) {
     const bool go = L.running && detail::loop_solve(v, th.frame, sums, L);
-    lockstep_pass<kScan, kTiledUpdate, kTwoWalks>(v, th.frame, th.bits, sums, L, go, smem);
+    lockstep_pass<kScan, kTiledUpdate, kSums>(v, th.frame, th.bits, sums, L, go, smem);
   }
   lockstep_finish(v, th, L, smem, totals, fields);
 }
@@ -219,7 +219,11 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 11:
-      lockstep_pose_kernel<true, true, 4, true><<<blocks, kThreads, 0, m.stream>>>(
+      lockstep_pose_kernel<true, true, 4, kSumsInTwoWalks><<<blocks, kThreads, 0, m.stream>>>(
+          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+      break;
+    case 12:
+      lockstep_pose_kernel<true, true, 4, kSumsAcrossTiles><<<blocks, kThreads, 0, m.stream>>>(
           m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
       break;
     case 10:

@@ -23,7 +23,8 @@ inline constexpr int kPoseDoubles = 12;
 // next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks;
 // 10: as 8 with cuSOLVER's batched potrf/potrs solving each pass's systems between kernel
 // launches (sweep_cusolver.hpp; synchronous per chunk); 11: as 8 with the stiffness sums added
-// in two walks over each tile (21 accumulators at a time; same sums to the bit).
+// in two walks over each tile (21 accumulators at a time; the same additions); 12: as 8 with a
+// group's sums kept across the tiles (the pose's sums untouched inside the tile loops).
 inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
 
 class DeviceSweep {

@@ -123,10 +123,42 @@ TEST(CudaSweep, EverySolvePathEqualsCpu) {
   SKIP_WITHOUT_GPU();
   const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
   const std::string saved = before ? before : "";
-  for (const char* variant : {"4", "6", "7", "8", "10", "11"}) {
+  for (const char* variant : {"4", "6", "7", "8", "10", "11", "12"}) {
     SCOPED_TRACE(std::string("kernel variant ") + variant);
     ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
     expect_same_on_random_trials(3);
+  }
+  if (before)
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
+  else
+    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
+}
+
+// A load that lifts the pelvis off most of the head: the first pass drops most springs, so the
+// sums are rebuilt over the next set and whole tiles leave it (the tiled update's skip rule).
+TEST(CudaSweep, EveryPathEqualsCpuWhenTheFirstPassDropsMostSprings) {
+  SKIP_WITHOUT_GPU();
+  AnalyticHip hip;
+  hip.rings = 48;
+  const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
+  Config config;
+  config.load.preset = LoadPreset::custom;
+  config.load.multiple_of_body_weight = 3.0;
+  config.load.direction = Eigen::Vector3d(0.0, 0.0, 1.0);
+  SweepRequest req;
+  req.model = &model;
+  Cut cut;
+  cut.center_mm = Eigen::Vector3d(0.6, -0.4, 0.3);
+  req.fragment = cut_fragment(model, nullptr, cut);
+  req.params = mechanics_params(config, model);
+  req.anterior_deg = {-20, -5, 10, 25};
+  req.lateral_deg = {-15, 0, 15, 30};
+  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
+  const std::string saved = before ? before : "";
+  for (const char* variant : {"4", "8", "10", "11", "12"}) {
+    SCOPED_TRACE(std::string("kernel variant ") + variant);
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
+    EXPECT_GT(expect_same(req), 8);
   }
   if (before)
     ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);

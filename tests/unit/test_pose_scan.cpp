@@ -117,12 +117,17 @@ TEST(PoseScan, RevertsTheChangesOfSpringsWithinTheTolerance) {
 // The GPU's tiled update skips the tiles that detail::rows_to_move reports as unchanged: the
 // sums and active sets must come out as if every tile had been visited.
 TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
-  const Socket s = socket(24);
-  const MechanicsParams params = mechanics_params(Config{}, s.model);
+  const Socket s = socket(48);
+  constexpr int kTileRows = 32;  // the rule per word: whole words leave the set in a pass
+  Config config;  // a load that lifts the pelvis off most of the head: the first pass drops most springs
+  config.load.preset = LoadPreset::custom;
+  config.load.multiple_of_body_weight = 3.0;
+  config.load.direction = Eigen::Vector3d(0.0, 0.0, 1.0);
+  const MechanicsParams params = mechanics_params(config, s.model);
   const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
   const detail::PoseTablesView v = tables.view();
   const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
-  int skipped = 0, visited = 0, passes = 0;
+  int skipped = 0, visited = 0, passes = 0, emptied = 0, rebuilds = 0;
   for (const Pose& pose : random_poses(3, 12)) {
     double r[9], t[3];
     pose_transform(pose, r, t);
@@ -142,14 +147,23 @@ TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
         const detail::PoseBits& bits = L == &la ? a : b;
         detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
         detail::loop_scan(v, bits, *L, 0, v.n);
-        ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
+        if (!detail::loop_scan_finish(v, bits, *L)) {
+          detail::loop_decide_begin(v, L == &la ? sa : sb, *L);
+          detail::loop_decide(v, bits, *L, 0, v.n, nullptr, nullptr);
+        }
       }
       const bool go_a = detail::loop_update_begin(v, a, sa, la);
       ASSERT_EQ(go_a, detail::loop_update_begin(v, b, sb, lb));
       if (!go_a) break;
       ++passes;
-      for (int e0 = 0; e0 < v.n; e0 += detail::kWeightsTileRows) {
-        const int e1 = std::min(v.n, e0 + detail::kWeightsTileRows);
+      for (int e0 = 0; e0 < v.n; e0 += kTileRows) {
+        const int e1 = std::min(v.n, e0 + kTileRows);
+        // A rebuild adds no row of a tile that the whole next set leaves, yet its active words
+        // must still be cleared: the case the skip rule must not miss.
+        std::uint32_t act = 0, nx = 0;
+        for (int wi = e0 / 32; wi * 32 < e1; ++wi) act |= b.active[wi], nx |= b.next[wi];
+        emptied += lb.rebuild && act != 0 && nx == 0;
+        rebuilds += lb.rebuild && e0 == 0;
         detail::loop_update_rows(v, f, a, sa, la.rebuild, e0, e1, nullptr);  // every tile
         if (detail::rows_to_move(b, lb.rebuild, e0, e1)) {                   // as the GPU
           detail::loop_update_rows(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
@@ -173,28 +187,33 @@ TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
   EXPECT_GT(passes, 12);
   EXPECT_GT(skipped, 0);  // later passes change few springs: most tiles are skipped
   EXPECT_GT(visited, 0);
+  EXPECT_GT(rebuilds, 0);
+  EXPECT_GT(emptied, 0);  // the case arose
 }
 
+// The same additions in the same order: equal up to the compiler's choice of fused
+// multiply-adds per instantiation (a row missed or added twice would move a sum by far more).
 void expect_same_sums(const detail::PoseSums& a, const detail::PoseSums& b) {
+  const auto near = [](double x, double y) { return std::abs(x - y) <= 1e-12 * (std::abs(x) + std::abs(y)); };
   for (int i = 0; i < 21; ++i) {
-    EXPECT_EQ(a.k_move[i], b.k_move[i]) << i;
-    EXPECT_EQ(a.k_fix[i], b.k_fix[i]) << i;
-    EXPECT_EQ(a.c_move[i], b.c_move[i]) << i;
-    EXPECT_EQ(a.c_fix[i], b.c_fix[i]) << i;
+    EXPECT_TRUE(near(a.k_move[i], b.k_move[i])) << i << ": " << a.k_move[i] << " vs " << b.k_move[i];
+    EXPECT_TRUE(near(a.k_fix[i], b.k_fix[i])) << i << ": " << a.k_fix[i] << " vs " << b.k_fix[i];
+    EXPECT_TRUE(near(a.c_move[i], b.c_move[i])) << i << ": " << a.c_move[i] << " vs " << b.c_move[i];
+    EXPECT_TRUE(near(a.c_fix[i], b.c_fix[i])) << i << ": " << a.c_fix[i] << " vs " << b.c_fix[i];
   }
-  EXPECT_EQ(a.area, b.area);
-  EXPECT_EQ(a.second, b.second);
+  EXPECT_TRUE(near(a.area, b.area));
+  EXPECT_TRUE(near(a.second, b.second));
   for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(a.first_move[i], b.first_move[i]);
-    EXPECT_EQ(a.first_fix[i], b.first_fix[i]);
+    EXPECT_TRUE(near(a.first_move[i], b.first_move[i])) << a.first_move[i] << " vs " << b.first_move[i];
+    EXPECT_TRUE(near(a.first_fix[i], b.first_fix[i])) << a.first_fix[i] << " vs " << b.first_fix[i];
   }
   EXPECT_EQ(a.active, b.active);
   EXPECT_EQ(a.set_hash, b.set_hash);
 }
 
 // The GPU variant that adds the stiffness sums in two walks per tile (detail::SumsPart) must
-// give the one-walk sums to the bit, for the weights pass and for a pass's update.
-TEST(PoseScan, TwoWalksOverATileGiveTheSameSumsToTheBit) {
+// give the one-walk sums, for the weights pass and for a pass's update.
+TEST(PoseScan, TwoWalksOverATileGiveTheSameSums) {
   const Socket s = socket(24);
   const MechanicsParams params = mechanics_params(Config{}, s.model);
   const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
@@ -245,6 +264,67 @@ TEST(PoseScan, TwoWalksOverATileGiveTheSameSumsToTheBit) {
     ++updates;
   }
   EXPECT_GT(updates, 4);
+}
+
+// The GPU variant that keeps a group's sums across the tiles (detail::GroupWalk) must give the
+// sums of one walk over the whole table - pose_weights and loop_update.
+TEST(PoseScan, AWalkAcrossTilesGivesTheWholeTableSums) {
+  const Socket s = socket(24);
+  for (double offset : {0.0, 0.5}) {  // the cut through the table: a tile straddles the groups
+    Cut cut;
+    cut.shape = offset > 0 ? CutShape::plane : CutShape::sphere;
+    cut.center_mm = Eigen::Vector3d(0.6, -0.4, offset);
+    const Fragment fragment = cut_fragment(s.model, nullptr, cut);
+    const MechanicsParams params = mechanics_params(Config{}, s.model);
+    const SweepTables tables = build_sweep_tables(s.model, fragment, params, JointSurfaceConfig{});
+    const detail::PoseTablesView v = tables.view();
+    SCOPED_TRACE(std::to_string(v.n_moving) + " of " + std::to_string(v.n) + " rows move");
+    const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+    const int tile = detail::kWeightsTileRows;
+    int updates = 0;
+    for (const Pose& pose : random_poses(13, 6)) {
+      double r[9], t[3];
+      pose_transform(pose, r, t);
+      const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
+      std::vector<std::uint32_t> bits_a(3 * words, 0u), bits_b(3 * words, 0u);
+      const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
+      const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+      detail::PoseSums sa, sb;
+      detail::pose_weights(v, f, a, true, sa, nullptr);
+      detail::clear_sums(sb);
+      detail::GroupWalk walk;
+      detail::walk_begin(walk);
+      for (int e0 = 0; e0 < v.n; e0 += tile) detail::walk_weights(v, f, b, sb, walk, e0, std::min(v.n, e0 + tile));
+      detail::walk_end(walk, sb);
+      detail::activate_candidates(v, b);
+      ASSERT_EQ(bits_a, bits_b);
+      expect_same_sums(sa, sb);
+      detail::PoseLoop la, lb;
+      detail::loop_begin(v, f, sa, true, la);
+      detail::loop_begin(v, f, sb, true, lb);
+      for (int pass = 0; pass < 3; ++pass) {
+        if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) break;
+        for (detail::PoseLoop* L : {&la, &lb}) {
+          const detail::PoseBits& bits = L == &la ? a : b;
+          detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
+          detail::loop_scan(v, bits, *L, 0, v.n);
+          ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
+        }
+        const bool go = detail::loop_update_begin(v, a, sa, la);
+        ASSERT_EQ(go, detail::loop_update_begin(v, b, sb, lb));
+        if (!go) break;
+        detail::loop_update_rows(v, f, a, sa, la.rebuild, 0, v.n, nullptr);  // as loop_update
+        detail::walk_begin(walk);
+        for (int e0 = 0; e0 < v.n; e0 += tile)
+          detail::walk_update(v, f, b, sb, lb.rebuild, walk, e0, std::min(v.n, e0 + tile));
+        detail::walk_end(walk, sb);
+        ASSERT_EQ(bits_a, bits_b);
+        expect_same_sums(sa, sb);
+        ++updates;
+      }
+    }
+    EXPECT_GT(updates, 4);
+  }
 }
 
 TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {

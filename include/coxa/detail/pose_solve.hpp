@@ -171,7 +171,8 @@ COXA_HD void clear_group(GroupSums& g) {
 // Which sums a walk over rows adds: all of them, or (two walks over the same rows, so that a
 // GPU thread holds 21 accumulators at a time instead of 42) first the stiffness with the
 // moments, set membership and candidate bits, then the check springs' stiffness. Every sum sees
-// the same additions in the same order either way, so the results are the same to the bit.
+// the same additions in the same order either way (equal but for where a compiler fuses a
+// multiply-add differently).
 enum SumsPart : int { kAllSums = 0, kStiffnessSums = 1, kCheckSums = 2 };
 
 // Adds (sign = +1) or removes (-1) row e with spring weight w: sign * w * (Khat_e, Kcheck_e)
@@ -309,11 +310,8 @@ enum PoseStatus : int {
 // in that group's frame). Accumulates into local copies (so the compiler need not assume the
 // sums alias the tables) and ORs the candidate bits into their words.
 template <bool kAssemble, int kPart = kAllSums>
-COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
-                           double* k, double* c, double* first, PoseSums& s,
-                           std::uint32_t* candidate, long long stride, double* w_out) {
-  GroupSums g;
-  clear_group(g);
+COXA_HD void weights_rows(const PoseTablesView& v, const double* hc, int e0, int e1, GroupSums& g,
+                          std::uint32_t* candidate, long long stride, double* w_out) {
   std::uint32_t word = 0;
   for (int e = e0; e < e1; ++e) {
     const double w = weight_from(v, hc, e);
@@ -327,6 +325,14 @@ COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, in
       word = 0;
     }
   }
+}
+template <bool kAssemble, int kPart = kAllSums>
+COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
+                           double* k, double* c, double* first, PoseSums& s,
+                           std::uint32_t* candidate, long long stride, double* w_out) {
+  GroupSums g;
+  clear_group(g);
+  weights_rows<kAssemble, kPart>(v, hc, e0, e1, g, candidate, stride, w_out);
   flush_group<kPart>(g, kAssemble, k, c, first, s);
 }
 
@@ -741,11 +747,8 @@ COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, Po
 // next set's rows to cleared sums; densely over each word in row order so that a GPU warp's
 // table reads are broadcasts.
 template <int kPart = kAllSums>
-COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
-                          bool rebuild, int e0, int e1, double* k, double* c, double* first, PoseSums& s,
-                          const double* w) {
-  GroupSums g;
-  clear_group(g);
+COXA_HD void update_rows(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
+                         bool rebuild, int e0, int e1, GroupSums& g, const double* w) {
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t nx = bits.next[wi * bits.stride];
     const std::uint32_t rows = rebuild ? nx : bits.active[wi * bits.stride] ^ nx;
@@ -758,15 +761,25 @@ COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double 
       add_row<true, kPart>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
     }
   }
+}
+template <int kPart = kAllSums>
+COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
+                          bool rebuild, int e0, int e1, double* k, double* c, double* first, PoseSums& s,
+                          const double* w) {
+  GroupSums g;
+  clear_group(g);
+  update_rows<kPart>(v, hx, hy, hz, bits, rebuild, e0, e1, g, w);
   flush_group<kPart>(g, true, k, c, first, s);
 }
 
-// Rows [e0, e1) (e0 a multiple of 32) whose sums a pass moves (or rebuilds): any in the words?
+// Whether a pass's update has anything to do in rows [e0, e1) (e0 a multiple of 32): a row whose
+// sums it moves (a change; with `rebuild`, a spring of the next set) or an active word to set
+// (a change, also where a rebuild adds nothing: springs that leave the set).
 COXA_HD bool rows_to_move(const PoseBits& bits, bool rebuild, int e0, int e1) {
   std::uint32_t any = 0;
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) {
     const std::uint32_t nx = bits.next[wi * bits.stride];
-    any |= rebuild ? nx : bits.active[wi * bits.stride] ^ nx;
+    any |= (bits.active[wi * bits.stride] ^ nx) | (rebuild ? nx : 0u);
   }
   return any != 0;
 }
@@ -786,6 +799,60 @@ COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const
     group_update<kPart>(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
                  s.c_fix, s.first_fix, s, w);
   if (kPart == kStiffnessSums) return;  // the check half follows over the same rows
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
+}
+
+// A walk over the table in row order, tile by tile, that keeps one group's local sums across
+// the tiles and adds them to the pose's sums only when the group ends (at the first fixed row
+// and at walk_end): the pose's sums are then not touched inside the tile loops (a GPU thread
+// need not hold them beside the accumulators), and the additions are those of one walk over
+// the whole table (pose_weights, loop_update), in the same order.
+struct GroupWalk {
+  GroupSums g;
+  bool fixed;  // the walk has reached the fixed rows
+};
+
+COXA_HD void walk_begin(GroupWalk& w) {
+  clear_group(w.g);
+  w.fixed = false;
+}
+
+// Ends the moving group at the first fixed row.
+COXA_HD void walk_reach(const PoseTablesView& v, GroupWalk& w, PoseSums& s, int e1) {
+  if (w.fixed || e1 <= v.n_moving) return;
+  flush_group(w.g, true, s.k_move, s.c_move, s.first_move, s);
+  clear_group(w.g);
+  w.fixed = true;
+}
+
+COXA_HD void walk_end(GroupWalk& w, PoseSums& s) {
+  if (w.fixed)
+    flush_group(w.g, true, s.k_fix, s.c_fix, s.first_fix, s);
+  else
+    flush_group(w.g, true, s.k_move, s.c_move, s.first_move, s);
+}
+
+// The weights pass over rows [e0, e1) of the walk (candidate bits, moments, both stiffness sums).
+COXA_HD void walk_weights(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
+                          GroupWalk& w, int e0, int e1) {
+  const int nm = v.n_moving;
+  if (e0 < nm) weights_rows<true>(v, f.head_moving, e0, e1 < nm ? e1 : nm, w.g, bits.candidate, bits.stride, nullptr);
+  walk_reach(v, w, s, e1);
+  if (e1 > nm) weights_rows<true>(v, f.head_fixed, e0 > nm ? e0 : nm, e1, w.g, bits.candidate, bits.stride, nullptr);
+}
+
+// A pass's move (or rebuild) of the sums over rows [e0, e1) of the walk, then those rows'
+// active words set to the next ones.
+COXA_HD void walk_update(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
+                         bool rebuild, GroupWalk& w, int e0, int e1) {
+  const int nm = v.n_moving;
+  if (e0 < nm)
+    update_rows(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, e1 < nm ? e1 : nm, w.g,
+                nullptr);
+  walk_reach(v, w, s, e1);
+  if (e1 > nm)
+    update_rows(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, e0 > nm ? e0 : nm, e1, w.g,
+                nullptr);
   for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
 }
 
