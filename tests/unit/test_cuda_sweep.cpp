@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <initializer_list>
 #include <random>
 #include <string>
 
@@ -75,6 +76,23 @@ int expect_same(const SweepRequest& req) {
   return ok;
 }
 
+// Runs fn once per named kernel variant with COXA_CUDA_KERNEL_VARIANT set to it (the backend
+// reads it when it is made), then restores the variable.
+template <class Fn>
+void for_each_variant(std::initializer_list<const char*> variants, Fn fn) {
+  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
+  const std::string saved = before ? before : "";
+  for (const char* variant : variants) {
+    SCOPED_TRACE(std::string("kernel variant ") + variant);
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
+    fn();
+  }
+  if (before)
+    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
+  else
+    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
+}
+
 // Seeded random sockets, loads, cuts and grids; every trial compared pose by pose.
 void expect_same_on_random_trials(int trials) {
   std::mt19937 rng(20261213);
@@ -118,20 +136,10 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
 
 // Every kernel variant that gives answers - the in-register factorization in the lockstep and
 // per-thread kernels, and cuSOLVER's batched potrf/potrs (10) - against the CPU, so no solve
-// path goes unchecked whichever is the default (COXA_CUDA_KERNEL_VARIANT picks the variant).
+// path goes unchecked whichever is the default.
 TEST(CudaSweep, EverySolvePathEqualsCpu) {
   SKIP_WITHOUT_GPU();
-  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
-  const std::string saved = before ? before : "";
-  for (const char* variant : {"4", "6", "7", "8", "10", "11", "12"}) {
-    SCOPED_TRACE(std::string("kernel variant ") + variant);
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
-    expect_same_on_random_trials(3);
-  }
-  if (before)
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
-  else
-    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
+  for_each_variant({"4", "6", "7", "8", "10", "11", "12"}, [] { expect_same_on_random_trials(3); });
 }
 
 // A load that lifts the pelvis off most of the head: the first pass drops most springs, so the
@@ -153,17 +161,7 @@ TEST(CudaSweep, EveryPathEqualsCpuWhenTheFirstPassDropsMostSprings) {
   req.params = mechanics_params(config, model);
   req.anterior_deg = {-20, -5, 10, 25};
   req.lateral_deg = {-15, 0, 15, 30};
-  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
-  const std::string saved = before ? before : "";
-  for (const char* variant : {"4", "8", "10", "11", "12"}) {
-    SCOPED_TRACE(std::string("kernel variant ") + variant);
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
-    EXPECT_GT(expect_same(req), 8);
-  }
-  if (before)
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
-  else
-    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
+  for_each_variant({"4", "8", "10", "11", "12"}, [&] { EXPECT_GT(expect_same(req), 8); });
 }
 
 TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {

@@ -63,6 +63,37 @@ Counts compare_paths(const SweepTables& tables, const std::vector<Pose>& poses, 
   return counts;
 }
 
+// One pose's frame and two independent copies of its bit sets: a path under test (b) against
+// a reference (a).
+struct TwinPose {
+  detail::PoseFrame f;
+  std::vector<std::uint32_t> bits_a, bits_b;
+  detail::PoseBits a, b;
+  TwinPose(const detail::PoseTablesView& v, const Pose& pose) {
+    double r[9], t[3];
+    pose_transform(pose, r, t);
+    f = detail::make_pose_frame(v, r, t);
+    const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+    bits_a.assign(3 * words, 0u);
+    bits_b.assign(3 * words, 0u);
+    a = detail::PoseBits{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
+    b = detail::PoseBits{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+  }
+  TwinPose(const TwinPose&) = delete;
+  TwinPose& operator=(const TwinPose&) = delete;
+};
+
+// Decides one pass as pose_iterate does without caches: the scan, the exact pass where needed.
+void decide_pass(const detail::PoseTablesView& v, const detail::PoseBits& bits, const detail::PoseSums& s,
+                 detail::PoseLoop& L) {
+  detail::loop_scan_begin(v, s, L);
+  detail::loop_scan(v, bits, L, 0, v.n);
+  if (!detail::loop_scan_finish(v, bits, L)) {
+    detail::loop_decide_begin(v, s, L);
+    detail::loop_decide(v, bits, L, 0, v.n, nullptr, nullptr);
+  }
+}
+
 struct Socket {
   JointModel model;
   Fragment fragment;
@@ -129,12 +160,10 @@ TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
   const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
   int skipped = 0, visited = 0, passes = 0, emptied = 0, rebuilds = 0;
   for (const Pose& pose : random_poses(3, 12)) {
-    double r[9], t[3];
-    pose_transform(pose, r, t);
-    const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
-    std::vector<std::uint32_t> bits_a(3 * words), bits_b(3 * words);
-    const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
-    const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+    const TwinPose twin(v, pose);
+    const detail::PoseFrame& f = twin.f;
+    const detail::PoseBits &a = twin.a, &b = twin.b;
+    const std::vector<std::uint32_t> &bits_a = twin.bits_a, &bits_b = twin.bits_b;
     detail::PoseSums sa, sb;
     detail::pose_weights(v, f, a, true, sa, nullptr);
     detail::pose_weights(v, f, b, true, sb, nullptr);
@@ -143,15 +172,8 @@ TEST(PoseScan, SkippingTilesWithoutChangesLeavesTheUpdateAlone) {
     detail::loop_begin(v, f, sb, true, lb);
     while (la.running && detail::loop_solve(v, f, sa, la)) {
       ASSERT_TRUE(lb.running && detail::loop_solve(v, f, sb, lb));
-      for (detail::PoseLoop* L : {&la, &lb}) {
-        const detail::PoseBits& bits = L == &la ? a : b;
-        detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
-        detail::loop_scan(v, bits, *L, 0, v.n);
-        if (!detail::loop_scan_finish(v, bits, *L)) {
-          detail::loop_decide_begin(v, L == &la ? sa : sb, *L);
-          detail::loop_decide(v, bits, *L, 0, v.n, nullptr, nullptr);
-        }
-      }
+      decide_pass(v, a, sa, la);
+      decide_pass(v, b, sb, lb);
       const bool go_a = detail::loop_update_begin(v, a, sa, la);
       ASSERT_EQ(go_a, detail::loop_update_begin(v, b, sb, lb));
       if (!go_a) break;
@@ -218,16 +240,13 @@ TEST(PoseScan, TwoWalksOverATileGiveTheSameSums) {
   const MechanicsParams params = mechanics_params(Config{}, s.model);
   const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
   const detail::PoseTablesView v = tables.view();
-  const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
   const int tile = detail::kWeightsTileRows;
   int updates = 0;
   for (const Pose& pose : random_poses(9, 8)) {
-    double r[9], t[3];
-    pose_transform(pose, r, t);
-    const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
-    std::vector<std::uint32_t> bits_a(3 * words, 0u), bits_b(3 * words, 0u);
-    const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
-    const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+    const TwinPose twin(v, pose);
+    const detail::PoseFrame& f = twin.f;
+    const detail::PoseBits &a = twin.a, &b = twin.b;
+    const std::vector<std::uint32_t> &bits_a = twin.bits_a, &bits_b = twin.bits_b;
     detail::PoseSums sa, sb;
     detail::clear_sums(sa);
     detail::clear_sums(sb);
@@ -246,12 +265,8 @@ TEST(PoseScan, TwoWalksOverATileGiveTheSameSums) {
     detail::loop_begin(v, f, sa, true, la);
     detail::loop_begin(v, f, sb, true, lb);
     if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) continue;
-    for (detail::PoseLoop* L : {&la, &lb}) {
-      const detail::PoseBits& bits = L == &la ? a : b;
-      detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
-      detail::loop_scan(v, bits, *L, 0, v.n);
-      ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
-    }
+    decide_pass(v, a, sa, la);
+    decide_pass(v, b, sb, lb);
     if (!detail::loop_update_begin(v, a, sa, la) || !detail::loop_update_begin(v, b, sb, lb)) continue;
     for (int e0 = 0; e0 < v.n; e0 += tile) {
       const int e1 = std::min(v.n, e0 + tile);
@@ -279,16 +294,13 @@ TEST(PoseScan, AWalkAcrossTilesGivesTheWholeTableSums) {
     const SweepTables tables = build_sweep_tables(s.model, fragment, params, JointSurfaceConfig{});
     const detail::PoseTablesView v = tables.view();
     SCOPED_TRACE(std::to_string(v.n_moving) + " of " + std::to_string(v.n) + " rows move");
-    const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
     const int tile = detail::kWeightsTileRows;
     int updates = 0;
     for (const Pose& pose : random_poses(13, 6)) {
-      double r[9], t[3];
-      pose_transform(pose, r, t);
-      const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
-      std::vector<std::uint32_t> bits_a(3 * words, 0u), bits_b(3 * words, 0u);
-      const detail::PoseBits a{bits_a.data(), bits_a.data() + words, bits_a.data() + 2 * words, 1};
-      const detail::PoseBits b{bits_b.data(), bits_b.data() + words, bits_b.data() + 2 * words, 1};
+      const TwinPose twin(v, pose);
+      const detail::PoseFrame& f = twin.f;
+      const detail::PoseBits &a = twin.a, &b = twin.b;
+      const std::vector<std::uint32_t> &bits_a = twin.bits_a, &bits_b = twin.bits_b;
       detail::PoseSums sa, sb;
       detail::pose_weights(v, f, a, true, sa, nullptr);
       detail::clear_sums(sb);
@@ -304,12 +316,8 @@ TEST(PoseScan, AWalkAcrossTilesGivesTheWholeTableSums) {
       detail::loop_begin(v, f, sb, true, lb);
       for (int pass = 0; pass < 3; ++pass) {
         if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) break;
-        for (detail::PoseLoop* L : {&la, &lb}) {
-          const detail::PoseBits& bits = L == &la ? a : b;
-          detail::loop_scan_begin(v, L == &la ? sa : sb, *L);
-          detail::loop_scan(v, bits, *L, 0, v.n);
-          ASSERT_TRUE(detail::loop_scan_finish(v, bits, *L));
-        }
+        decide_pass(v, a, sa, la);
+        decide_pass(v, b, sb, lb);
         const bool go = detail::loop_update_begin(v, a, sa, la);
         ASSERT_EQ(go, detail::loop_update_begin(v, b, sb, lb));
         if (!go) break;
