@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
     }, {});
     const double wall = seconds_since(t0);
     // The kernel alone, on one chunk of all poses, timed with CUDA events (best of 3), for
-    // each register/occupancy variant side by side.
+    // each kernel variant side by side.
     const coxa::SweepTables tables = coxa::build_sweep_tables(model, req.fragment, req.params, req.joint_surface);
     std::vector<double> buf(poses * coxa::cuda::kPoseDoubles);
     for (std::size_t i = 0; i < poses; ++i) {

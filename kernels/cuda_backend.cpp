@@ -33,8 +33,8 @@ int kernel_variant() {
   const char* env = std::getenv("COXA_CUDA_KERNEL_VARIANT");
   if (!env || !*env) return cuda::kDefaultKernelVariant;
   const int v = std::atoi(env);
-  if (v < 1 || v > 12 || v == 3)  // 3 times the weights pass alone: no answers
-    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 1, 2 or 4 to 12", env));
+  if (!cuda::is_kernel_variant(v))
+    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 4, 6, 7, 8, 10, 11 or 12", env));
   return v;
 }
 

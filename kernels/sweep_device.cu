@@ -16,15 +16,14 @@ namespace coxa::cuda {
 
 namespace {
 
-// One pose per thread: weights and assembly, then the active-set iteration; its bit sets
-// are interleaved across poses (stride = poses) so a warp's reads of them coalesce.
-// kMinBlocks caps the registers (65536 / (128 * kMinBlocks) per thread) to trade spills for
-// occupancy; the benchmark compares the variants (bench/RESULTS.md) and picks the default.
-template <int kMinBlocks>
-__global__ void __launch_bounds__(128, kMinBlocks)
-fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
-                                  int count, std::uint32_t* __restrict__ bits,
-                                  detail::PoseTotals* __restrict__ totals, float* __restrict__ fields) {
+// One pose per thread: weights and assembly, then the active-set iteration, each thread reading
+// the tables from L2 (variant 4: the simplest kernel, kept as the reference the lockstep ones
+// are measured against); its bit sets are interleaved across poses (stride = poses) so a
+// warp's reads of them coalesce.
+__global__ void __launch_bounds__(128, 4)
+per_thread_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
+                       std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
+                       float* __restrict__ fields) {
   const PoseThread th = pose_thread(v, poses, count, bits);
   if (!th.live) return;
   detail::PoseSums sums;
@@ -34,36 +33,29 @@ fused_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
   totals[th.q] = t;
 }
 
-// kMode 0: tiled weights then the iteration (the production variant); 1: weights only (to
-// split the time between the passes in the benchmark; its totals are not answers).
-template <int kMode>
+// The tiled weights-and-assembly pass alone (variant 3), to split the time between the passes
+// in the benchmark; its totals are not answers: a checksum of every sum, so the compiler
+// cannot drop any of the assembly.
 __global__ void __launch_bounds__(128, 4)
-tiled_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
-                  std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
-                  float* __restrict__ fields) {
+weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
+                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals, float*) {
   __shared__ WeightsTile tile;
   const PoseThread th = pose_thread(v, poses, count, bits);  // all threads load the tiles
   detail::PoseSums sums;
   tiled_pose_weights(v, th.frame, th.bits, sums, th.live, tile);
   if (!th.live) return;
   detail::PoseTotals t;
-  if (kMode == 0) {
-    detail::pose_iterate(v, th.frame, th.bits, sums, nullptr, t, pose_field(fields, v, th.q));
-  } else {  // a checksum of every sum, so the compiler cannot drop any of the assembly
-    t.status = detail::kPoseOk;
-    double sum = 0.0;
-    for (int i = 0; i < 21; ++i) sum += sums.k_move[i] + sums.k_fix[i] + sums.c_move[i] + sums.c_fix[i];
-    t.peak_pressure_mpa = sum;
-    t.contact_area_mm2 = sums.area;
-  }
+  t.status = detail::kPoseOk;
+  double sum = 0.0;
+  for (int i = 0; i < 21; ++i) sum += sums.k_move[i] + sums.k_fix[i] + sums.c_move[i] + sums.c_fix[i];
+  t.peak_pressure_mpa = sum;
+  t.contact_area_mm2 = sums.area;
   totals[th.q] = t;
 }
 
-
-// The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass);
-// kMinBlocks: resident blocks of 128 threads per SM the registers are capped for.
-template <bool kScan, bool kTiledUpdate, int kMinBlocks, int kSums = kSumsPerTile>
-__global__ void __launch_bounds__(128, kMinBlocks)
+// The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass).
+template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile>
+__global__ void __launch_bounds__(128, 4)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
@@ -78,6 +70,23 @@ lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
     lockstep_pass<kScan, kTiledUpdate, kSums>(v, th.frame, th.bits, sums, L, go, smem);
   }
   lockstep_finish(v, th, L, smem, totals, fields);
+}
+
+using PoseKernel = void (*)(detail::PoseTablesView, const double*, int, std::uint32_t*, detail::PoseTotals*,
+                            float*);
+
+// The kernel of each one-launch variant (sweep_device.hpp); nullptr for the cuSOLVER path.
+PoseKernel pose_kernel(int variant) {
+  switch (variant) {
+    case 3: return weights_timing_kernel;
+    case 4: return per_thread_pose_kernel;
+    case 6: return lockstep_pose_kernel<false, false>;
+    case 7: return lockstep_pose_kernel<true, false>;
+    case 8: return lockstep_pose_kernel<true, true>;
+    case 11: return lockstep_pose_kernel<true, true, kSumsInTwoWalks>;
+    case 12: return lockstep_pose_kernel<true, true, kSumsAcrossTiles>;
+    default: return nullptr;
+  }
 }
 }  // namespace
 
@@ -119,6 +128,8 @@ DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_
                          bool fields, int kernel_variant)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  if (!(is_kernel_variant(kernel_variant) || kernel_variant == kWeightsTimingVariant))
+    throw std::logic_error("DeviceSweep: no kernel variant " + std::to_string(kernel_variant));
   m.device = device;
   m.variant = kernel_variant;
   m.max_poses = max_poses;
@@ -189,54 +200,11 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
   constexpr int kThreads = 128;
   const int blocks = static_cast<int>((count + kThreads - 1) / kThreads);
   COXA_CUDA_CHECK(cudaEventRecord(m.start, m.stream));
-  switch (m.variant) {
-    case 1:
-      fused_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 2:
-      tiled_pose_kernel<0><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 3:
-      tiled_pose_kernel<1><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 6:
-      lockstep_pose_kernel<false, false, 4><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 7:
-      lockstep_pose_kernel<true, false, 4><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 8:
-      lockstep_pose_kernel<true, true, 4><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 9:
-      lockstep_pose_kernel<true, true, 5><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 11:
-      lockstep_pose_kernel<true, true, 4, kSumsInTwoWalks><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 12:
-      lockstep_pose_kernel<true, true, 4, kSumsAcrossTiles><<<blocks, kThreads, 0, m.stream>>>(
-          m.view, m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 10:
-      m.cusolver->run(m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-      break;
-    case 5:
-      fused_pose_kernel<5><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
-      break;
-    default:
-      fused_pose_kernel<4><<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
-                                                              m.d_bits, m.d_totals, m.d_fields);
-  }
+  if (m.cusolver)
+    m.cusolver->run(m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
+  else
+    pose_kernel(m.variant)<<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count), m.d_bits,
+                                                              m.d_totals, m.d_fields);
   COXA_CUDA_CHECK(cudaGetLastError());
   COXA_CUDA_CHECK(cudaEventRecord(m.stop, m.stream));
   COXA_CUDA_CHECK(cudaMemcpyAsync(m.h_totals, m.d_totals, count * sizeof(detail::PoseTotals),

@@ -13,18 +13,19 @@ namespace coxa::cuda {
 
 // Doubles per pose in the pose buffer: the rotation (row-major 3x3) then the translation.
 inline constexpr int kPoseDoubles = 12;
-// Kernel variants (bench/RESULTS.md compares them): 1, 4, 5: the per-thread kernel with at
-// least that many resident blocks of 128 threads per SM (registers unlimited, <= 128, <= 102);
-// 2: the weights pass staged through shared memory tiles, then the same iteration;
-// 3: the tiled weights pass alone (timing only: its totals are not answers);
-// 6: the tiled weights pass, then the active-set passes with the block's poses in lockstep
-// and every pass's strain rows staged through shared memory (a scale pass and a decision pass);
-// 7: as 6, each pass decided in one scan (detail::loop_scan); 8: as 7, the sums moved to the
-// next set in a pass over shared-memory tiles too; 9: as 8, registers capped for 5 blocks;
-// 10: as 8 with cuSOLVER's batched potrf/potrs solving each pass's systems between kernel
-// launches (sweep_cusolver.hpp; synchronous per chunk); 11: as 8 with the stiffness sums added
-// in two walks over each tile (21 accumulators at a time; the same additions); 12: as 8 with a
-// group's sums kept across the tiles (the pose's sums untouched inside the tile loops).
+// Kernel variants (bench/RESULTS.md compares them; docs/gpu.md describes them):
+// 4: one thread per pose through detail::pose_iterate, the tables read from L2 (the reference);
+// 6: the block's poses in lockstep, every pass over shared-memory tiles (a scale pass and a
+// decision pass); 7: as 6, each pass decided in one scan (detail::loop_scan); 8: as 7, the sums
+// moved to the next set over shared-memory tiles too; 10: as 8 with cuSOLVER's batched
+// potrf/potrs solving each pass's systems between launches (sweep_cusolver.hpp; synchronous
+// per chunk); 11: as 8 with the stiffness sums added in two walks over each tile (21
+// accumulators at a time); 12: as 8 with a group's sums kept across the tiles.
+// kWeightsTimingVariant (3) times the tiled weights pass alone: its totals are not answers.
+inline constexpr int kWeightsTimingVariant = 3;
+inline constexpr bool is_kernel_variant(int v) {
+  return v == 4 || v == 6 || v == 7 || v == 8 || v == 10 || v == 11 || v == 12;
+}
 inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
 
 class DeviceSweep {

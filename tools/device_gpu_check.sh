@@ -4,7 +4,8 @@
 # the CUDA backend for sm_90, run the GPU tests, compute-sanitizer memcheck and racecheck on
 # the pose kernel, and the GPU sweep benchmark. Logs and JSON land in $OUT.
 # Usage (from the repository root, .device carried): tools/device_gpu_check.sh [bench args]
-# COXA_CHECK_VARIANTS="2 6" picks the variants whose equivalence tests run besides the default;
+# COXA_CHECK_VARIANTS="6 7" runs the equivalence tests once more per named variant (the GPU
+# suite already runs every variant against the CPU: CudaSweep.EverySolvePathEqualsCpu);
 # COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant);
 # COXA_CHECK_NCU=1 adds an Nsight Compute profile of the default kernel.
 set -uo pipefail
@@ -29,7 +30,7 @@ cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >/tmp/kernels.sass 2>&1 && \
   gzip -c /tmp/kernels.sass >"$OUT/kernels.sass.gz"
 cd build/gpu
 ./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
-for variant in ${COXA_CHECK_VARIANTS:-1 2 5 9}; do  # every kernel variant gives the CPU's answers
+for variant in ${COXA_CHECK_VARIANTS:-}; do
   COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
