@@ -798,8 +798,8 @@ COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const
   if (f_begin < e1)
     group_update<kPart>(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
                  s.c_fix, s.first_fix, s, w);
-  if (kPart == kStiffnessSums) return;  // the check half follows over the same rows
-  for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
+  if (kPart != kStiffnessSums)  // (after the stiffness half, the check half follows over the same rows)
+    for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
 }
 
 // A walk over the table in row order, tile by tile, that keeps one group's local sums across
