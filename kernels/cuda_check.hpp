@@ -1,5 +1,5 @@
-// Every CUDA runtime call is checked: a failure throws BackendUnavailable naming the call,
-// the file and line and the CUDA error text.
+// Every CUDA runtime and cuSOLVER call is checked: a failure throws BackendUnavailable naming
+// the call, the file and line and the library's error text.
 #pragma once
 #include <cuda_runtime.h>
 
@@ -7,11 +7,18 @@
 
 #include "coxa/error.hpp"
 
+namespace coxa::cuda {
+[[noreturn]] inline void throw_call_failed(const char* library, const char* call, const char* file, int line,
+                                           const std::string& why) {
+  throw BackendUnavailable(std::string(library) + " call " + call + " failed at " + file + ":" +
+                           std::to_string(line) + ": " + why);
+}
+}  // namespace coxa::cuda
+
 #define COXA_CUDA_CHECK(call)                                                                  \
   do {                                                                                         \
     const cudaError_t coxa_cuda_err = (call);                                                  \
     if (coxa_cuda_err != cudaSuccess)                                                          \
-      throw ::coxa::BackendUnavailable(std::string("CUDA call ") + #call + " failed at " +     \
-                                       __FILE__ + ":" + std::to_string(__LINE__) + ": " +      \
-                                       cudaGetErrorString(coxa_cuda_err));                     \
+      ::coxa::cuda::throw_call_failed("CUDA", #call, __FILE__, __LINE__,                       \
+                                      cudaGetErrorString(coxa_cuda_err));                      \
   } while (0)

@@ -17,9 +17,8 @@
   do {                                                                                         \
     const cusolverStatus_t coxa_cusolver_status = (call);                                      \
     if (coxa_cusolver_status != CUSOLVER_STATUS_SUCCESS)                                       \
-      throw ::coxa::BackendUnavailable(std::string("cuSOLVER call ") + #call + " failed at " + \
-                                       __FILE__ + ":" + std::to_string(__LINE__) + ": status " + \
-                                       std::to_string(static_cast<int>(coxa_cusolver_status)));  \
+      ::coxa::cuda::throw_call_failed("cuSOLVER", #call, __FILE__, __LINE__,                   \
+                                      "status " + std::to_string(static_cast<int>(coxa_cusolver_status))); \
   } while (0)
 
 namespace coxa::cuda {
