@@ -7,7 +7,8 @@
 # COXA_CHECK_VARIANTS="6 7" runs the equivalence tests once more per named variant (the GPU
 # suite already runs every variant against the CPU: CudaSweep.EverySolvePathEqualsCpu);
 # COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant);
-# COXA_CHECK_NCU=1 adds an Nsight Compute profile of the default kernel.
+# COXA_CHECK_NCU=1 adds Nsight Compute profiles (COXA_CHECK_NCU_VARIANTS, default 8); a blank
+# COXA_CHECK_SANITIZE (" ") runs no sanitizer.
 set -uo pipefail
 OUT=${OUT:-/tmp/coxa-out}
 mkdir -p "$OUT"
@@ -34,22 +35,28 @@ for variant in ${COXA_CHECK_VARIANTS:-}; do
   COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
-# COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants).
+timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
+echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
+# COXA_CHECK_NCU=1: Nsight Compute on one launch of each kernel of COXA_CHECK_NCU_VARIANTS
+# (default 8) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
+# SASS with its sampled stalls per instruction (source page, CSV, gzipped) - where the time goes.
+if [ -n "${COXA_CHECK_NCU:-}" ]; then
+  for v in ${COXA_CHECK_NCU_VARIANTS:-8}; do
+    timeout 150 ncu --kernel-name regex:pose --launch-count 1 --set full -o "/tmp/ncu_$v" \
+      ./bench/coxa_bench_cuda_sweep --poses 100000 --variants "$v" --cpu-poses 16 >"$OUT/ncu_run_$v.log" 2>&1
+    ncu -i "/tmp/ncu_$v.ncu-rep" --page details >"$OUT/ncu_$v.txt" 2>&1
+    ncu -i "/tmp/ncu_$v.ncu-rep" --page source --csv --print-source sass 2>&1 | gzip >"$OUT/ncu_source_$v.csv.gz"
+    echo "ncu variant $v:"
+    grep -E "Duration|Throughput|Stall|Achieved Occupancy|Registers Per|Warp Cycles Per Issued|Issued Ipc" "$OUT/ncu_$v.txt" | head -24
+  done
+fi
+# COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants),
+# last because the slowest; COXA_CHECK_SANITIZE_FILTER the test they run (a smaller one for racecheck).
 for pair in ${COXA_CHECK_SANITIZE:-memcheck:8 racecheck:8 memcheck:10}; do
   tool=${pair%%:*}; variant=${pair##*:}
   COXA_CUDA_KERNEL_VARIANT=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
-    --error-exitcode 9 ./tests/coxa_unit_tests --gtest_filter='CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids' \
+    --error-exitcode 9 ./tests/coxa_unit_tests --gtest_filter="${COXA_CHECK_SANITIZE_FILTER:-CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids}" \
     >"$OUT/sanitizer_${tool}_$variant.log" 2>&1
   echo "compute-sanitizer $tool variant $variant: exit $? ($(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_${tool}_$variant.log") clean summaries)"
   tail -2 "$OUT/sanitizer_${tool}_$variant.log"
 done
-timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
-echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
-# COXA_CHECK_NCU=1: Nsight Compute on one launch of the default kernel at 100k poses (where the
-# time goes: stall reasons, occupancy, throughput).
-if [ -n "${COXA_CHECK_NCU:-}" ]; then
-  timeout 150 ncu --kernel-name regex:lockstep --launch-count 1 --section SpeedOfLight --section WarpStateStats \
-    --section Occupancy --section LaunchStats ./bench/coxa_bench_cuda_sweep --poses 100000 --variants 8 --cpu-poses 16 \
-    >"$OUT/ncu.txt" 2>&1
-  grep -E "Duration|Throughput|Stall|Occupancy|Registers|Warp Cycles|Issued" "$OUT/ncu.txt" | head -40
-fi
