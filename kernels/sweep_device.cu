@@ -54,8 +54,10 @@ weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses
 }
 
 // The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass).
-template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile>
-__global__ void __launch_bounds__(128, 4)
+// kMinBlocks: the blocks per SM the compiler must fit (4: 128 registers a thread, with spills;
+// 3: 168; 2: 255) - occupancy against spills, for the benchmark to decide.
+template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile, int kMinBlocks = 4>
+__global__ void __launch_bounds__(128, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
@@ -85,6 +87,8 @@ PoseKernel pose_kernel(int variant) {
     case 8: return lockstep_pose_kernel<true, true>;
     case 11: return lockstep_pose_kernel<true, true, kSumsInTwoWalks>;
     case 12: return lockstep_pose_kernel<true, true, kSumsAcrossTiles>;
+    case 13: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 3>;
+    case 14: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 2>;
     default: return nullptr;
   }
 }

@@ -2,10 +2,15 @@
 // grids and on a dysplastic phantom: the same status and iterations for every pose, peak and
 // mean pressure and contact area within 1e-9 relative (both are FP64 and run the same
 // per-pose code), pressure maps within float rounding. Poses whose active set was settled by
-// the boundary-tie rule are counted and reported, not failed. Without a GPU every test here
-// says so and is skipped.
+// the boundary-tie rule are counted and reported, not failed. A nearly singular final contact
+// (a load lifting the pelvis onto a square millimetre of rim) amplifies rounding beyond 1e-9:
+// there the bound is four times the pose's own rounding sensitivity, measured as the
+// difference between the CPU's two formulations (the same sums in another order), and such
+// poses are counted and reported. Without a GPU every test here says so and is skipped.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <initializer_list>
 #include <random>
@@ -43,25 +48,42 @@ Collected run(Backend& backend, const SweepRequest& req) {
   return c;
 }
 
+// The bound for one quantity of one pose: 1e-9 relative, or where the pose's system amplifies
+// rounding more than that, four times the difference between the CPU's two formulations.
+double bound_of(double batched, double fused, int& widened) {
+  const double relative = 1e-9 * std::abs(batched), sensitivity = 4.0 * std::abs(batched - fused);
+  widened += sensitivity > relative;
+  return std::max(relative, sensitivity);
+}
+
 // Returns the number of poses compared with status ok.
 int expect_same(const SweepRequest& req) {
   auto cpu = make_backend("cpu");
   auto gpu = make_backend("cuda");
-  const Collected a = run(*cpu, req), b = run(*gpu, req);
+  SweepRequest fused_req = req;
+  fused_req.formulation = "fused";
+  const Collected a = run(*cpu, req), f = run(*cpu, fused_req), b = run(*gpu, req);
   const std::size_t poses = req.anterior_deg.size() * req.lateral_deg.size();
   EXPECT_EQ(a.outcomes.size(), poses);
+  EXPECT_EQ(f.outcomes.size(), poses);
   EXPECT_EQ(b.outcomes.size(), poses);
-  int ok = 0, ambiguous = 0;
-  for (std::size_t i = 0; i < std::min(a.outcomes.size(), b.outcomes.size()); ++i) {
-    const PoseOutcome &x = a.outcomes[i], &y = b.outcomes[i];
+  int ok = 0, ambiguous = 0, ill_conditioned = 0;
+  for (std::size_t i = 0; i < std::min({a.outcomes.size(), b.outcomes.size(), f.outcomes.size()}); ++i) {
+    const PoseOutcome &x = a.outcomes[i], &y = b.outcomes[i], &z = f.outcomes[i];
     EXPECT_EQ(x.status, y.status) << "pose " << i;
     EXPECT_EQ(x.iterations, y.iterations) << "pose " << i;
+    EXPECT_EQ(x.status, z.status) << "pose " << i << " (cpu fused)";
     ambiguous += x.ambiguous_springs > 0 || y.ambiguous_springs > 0;
-    if (x.status != SolveStatus::ok || y.status != SolveStatus::ok) continue;
+    if (x.status != SolveStatus::ok || y.status != SolveStatus::ok || z.status != SolveStatus::ok) continue;
     ++ok;
-    EXPECT_NEAR(y.peak_pressure_mpa, x.peak_pressure_mpa, 1e-9 * x.peak_pressure_mpa) << i;
-    EXPECT_NEAR(y.mean_pressure_mpa, x.mean_pressure_mpa, 1e-9 * x.mean_pressure_mpa) << i;
-    EXPECT_NEAR(y.contact_area_mm2, x.contact_area_mm2, 1e-9 * x.contact_area_mm2) << i;
+    int widened = 0;
+    EXPECT_NEAR(y.peak_pressure_mpa, x.peak_pressure_mpa,
+                bound_of(x.peak_pressure_mpa, z.peak_pressure_mpa, widened)) << i;
+    EXPECT_NEAR(y.mean_pressure_mpa, x.mean_pressure_mpa,
+                bound_of(x.mean_pressure_mpa, z.mean_pressure_mpa, widened)) << i;
+    EXPECT_NEAR(y.contact_area_mm2, x.contact_area_mm2,
+                bound_of(x.contact_area_mm2, z.contact_area_mm2, widened)) << i;
+    ill_conditioned += widened > 0;
   }
   if (req.fields) {
     EXPECT_EQ(a.fields.size(), b.fields.size());
@@ -72,7 +94,8 @@ int expect_same(const SweepRequest& req) {
     EXPECT_EQ(bad, 0u) << "first differing pressure value " << first_bad << ": cpu "
                        << a.fields[first_bad] << ", cuda " << b.fields[first_bad];
   }
-  std::printf("[ cuda ] %zu poses, %d ok, %d settled by the boundary-tie rule\n", poses, ok, ambiguous);
+  std::printf("[ cuda ] %zu poses, %d ok, %d settled by the boundary-tie rule, %d compared at their "
+              "rounding sensitivity (beyond 1e-9)\n", poses, ok, ambiguous, ill_conditioned);
   return ok;
 }
 
