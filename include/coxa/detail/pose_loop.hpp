@@ -409,7 +409,7 @@ COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const P
   const bool cached = delta && w;
   double peak = L.peak, weighted = L.weighted, contact = L.contact;
   const auto add = [&](int e, double d) {
-    const double pr = v.kn_h * (w ? w[e] : triangle_weight(v, f, e)) * d;
+    const double pr = v.kn_h * (w ? w[e] : candidate_weight(v, f, e)) * d;  // e is active
     peak = max_of(peak, pr);
     weighted += pr * v.area_mm2[e];
     contact += v.area_mm2[e];

@@ -194,7 +194,7 @@ COXA_HD void update_rows(const PoseTablesView& v, double hx, double hy, double h
     for (int e = b0; e < b1; ++e) {
       const int bit = e & 31;
       if (!((rows >> bit) & 1u)) continue;
-      const double we = w ? w[e] : weight_at(v, hx, hy, hz, e);
+      const double we = w ? w[e] : candidate_weight_at(v, hx, hy, hz, e);  // next or active: a candidate
       add_row<true, kPart>(v, e, we, ((nx >> bit) & 1u) ? 1.0 : -1.0, g);
     }
   }

@@ -97,12 +97,25 @@ COXA_HD double weight_at(const PoseTablesView& v, double hx, double hy, double h
   const double radial = sqrt(dx * dx + dy * dy + dz * dz);
   const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
                                          : radial - v.head_radius_mm;
-  const double facing = (v.nx[e] * dx + v.ny[e] * dy + v.nz[e] * dz) / radial;
+  // Turned away: n.d / |d| < cos limit, compared as n.d < limit |d| (no FP64 division; a
+  // zero |d| keeps the triangle either way, as the quotient's NaN did).
+  const double facing_times_radial = v.nx[e] * dx + v.ny[e] * dy + v.nz[e] * dz;
   const bool keep = measured > 0.0 && measured <= v.max_gap_mm &&
-                    !(facing < min_of(v.cos_max_normal, v.facing0[e] - 1e-12));
+                    !(facing_times_radial < min_of(v.cos_max_normal, v.facing0[e] - 1e-12) * radial);
   const double h = v.constant_thickness_mm > 0 ? v.constant_thickness_mm
                                                : max_of(measured, v.min_thickness_mm);
   return keep ? 1.0 / h : 0.0;
+}
+// The weight of a triangle known to be a candidate at this pose (its bit is set in the pose's
+// candidate, active or next words): weight_at's 1/h, the same operations, without its tests.
+// The updates and the pressures need only these; the tests cost a third of weight_at.
+COXA_HD double candidate_weight_at(const PoseTablesView& v, double hx, double hy, double hz, int e) {
+  if (v.constant_thickness_mm > 0) return 1.0 / v.constant_thickness_mm;
+  const double dx = hx - v.ox[e], dy = hy - v.oy[e], dz = hz - v.oz[e];
+  const double radial = sqrt(dx * dx + dy * dy + dz * dz);
+  const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
+                                         : radial - v.head_radius_mm;
+  return 1.0 / max_of(measured, v.min_thickness_mm);
 }
 COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
   return weight_at(v, hc[0], hc[1], hc[2], e);
@@ -111,6 +124,11 @@ COXA_HD double triangle_weight(const PoseTablesView& v, const PoseFrame& f, int 
   const bool m = e < v.n_moving;
   return weight_at(v, m ? f.head_moving[0] : f.head_fixed[0], m ? f.head_moving[1] : f.head_fixed[1],
                    m ? f.head_moving[2] : f.head_fixed[2], e);
+}
+COXA_HD double candidate_weight(const PoseTablesView& v, const PoseFrame& f, int e) {
+  const bool m = e < v.n_moving;
+  return candidate_weight_at(v, m ? f.head_moving[0] : f.head_fixed[0], m ? f.head_moving[1] : f.head_fixed[1],
+                             m ? f.head_moving[2] : f.head_fixed[2], e);
 }
 
 // The pose's displacement in one frame (u about o', global axes; or vm = T^T u, the fragment's
@@ -144,6 +162,14 @@ template <class Fn>
 COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t rows, const Disp6& u,
                           const Disp6& vm, Fn&& fn) {
   const double* b = v.b_normal + static_cast<long long>(b0) * 6;
+  // A whole word of one frame with every row in it (the usual word of a pass: most springs
+  // are candidates and stay active) runs without a test and branch per row: the same calls
+  // in the same order, a quarter fewer instructions per row on a GPU.
+  if (rows == 0xffffffffu && b1 - b0 == 32 && (b1 <= v.n_moving || b0 >= v.n_moving)) {
+    const Disp6& x = b1 <= v.n_moving ? vm : u;
+    for (int k = 0; k < 32; ++k, b += 6) fn(b0 + k, strain_of(b, x));
+    return;
+  }
   if (b1 <= v.n_moving) {
     for (int e = b0; e < b1; ++e, b += 6)
       if ((rows >> (e - b0)) & 1u) fn(e, strain_of(b, vm));
