@@ -34,7 +34,7 @@ int kernel_variant() {
   if (!env || !*env) return cuda::kDefaultKernelVariant;
   const int v = std::atoi(env);
   if (!cuda::is_kernel_variant(v))
-    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 4, 6, 7, 8, 10, 11, 12, 13 or 14", env));
+    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 4, 6, 7, 8, 10, 11, 12, 13, 14, 15 or 16", env));
   return v;
 }
 

@@ -148,7 +148,7 @@ __device__ void for_each_strain_tile(const detail::PoseTablesView& v, double* b_
 }
 
 // The weights tile and the strain tile share one block of shared memory.
-union LockstepShared {
+union __align__(32) LockstepShared {
   WeightsTile weights;
   double b[kStrainTile * 6];
 };

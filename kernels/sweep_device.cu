@@ -8,6 +8,7 @@
 
 #include "coxa/detail/pose_solve.hpp"
 #include "cuda_check.hpp"
+#include "pose_mma.cuh"
 #include "pose_tiles.cuh"
 #include "sweep_cusolver.hpp"
 #include "sweep_device.hpp"
@@ -56,15 +57,21 @@ weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses
 // The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass).
 // kMinBlocks: the blocks per SM the compiler must fit (4: 128 registers a thread, with spills;
 // 3: 168; 2: 255) - occupancy against spills, for the benchmark to decide.
-template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile, int kMinBlocks = 4>
+// kMmaWeights: the weights pass's stiffness sums from the FP64 tensor cores (pose_mma.cuh).
+template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile, int kMinBlocks = 4, bool kMmaWeights = false>
 __global__ void __launch_bounds__(128, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
-  __shared__ __align__(16) LockstepShared smem;
+  __shared__ __align__(32) LockstepShared smem;  // 32: the WMMA operands' alignment
   const PoseThread th = pose_thread(v, poses, count, bits);
   detail::PoseSums sums;
-  tiled_pose_weights<kSums>(v, th.frame, th.bits, sums, th.live, smem.weights);
+  if constexpr (kMmaWeights) {
+    __shared__ __align__(32) MmaStage stage;
+    mma_pose_weights(v, th.frame, th.bits, sums, th.live, smem.weights, stage);
+  } else {
+    tiled_pose_weights<kSums>(v, th.frame, th.bits, sums, th.live, smem.weights);
+  }
   detail::PoseLoop L;
   detail::loop_begin(v, th.frame, sums, th.live, L);
   while (__syncthreads_or(L.running)) {
@@ -89,6 +96,8 @@ PoseKernel pose_kernel(int variant) {
     case 12: return lockstep_pose_kernel<true, true, kSumsAcrossTiles>;
     case 13: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 3>;
     case 14: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 2>;
+    case 15: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 3, true>;
+    case 16: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 2, true>;
     default: return nullptr;
   }
 }

@@ -21,11 +21,13 @@ inline constexpr int kPoseDoubles = 12;
 // potrf/potrs solving each pass's systems between launches (sweep_cusolver.hpp; synchronous
 // per chunk); 11: as 8 with the stiffness sums added in two walks over each tile (21
 // accumulators at a time); 12: as 8 with a group's sums kept across the tiles; 13 and 14: as 12
-// compiled for 3 and 2 blocks of 128 threads per SM instead of 4 (more registers, fewer spills).
+// compiled for 3 and 2 blocks of 128 threads per SM instead of 4 (more registers, fewer spills);
+// 15 and 16: as 13 and 14 with the weights pass's stiffness sums from the FP64 tensor cores
+// (pose_mma.cuh; the sums agree with the CPU's to rounding, not bit for bit).
 // kWeightsTimingVariant (3) times the tiled weights pass alone: its totals are not answers.
 inline constexpr int kWeightsTimingVariant = 3;
 inline constexpr bool is_kernel_variant(int v) {
-  return v == 4 || v == 6 || v == 7 || v == 8 || v == 10 || v == 11 || v == 12 || v == 13 || v == 14;
+  return v == 4 || v == 6 || v == 7 || v == 8 || v == 10 || v == 11 || v == 12 || v == 13 || v == 14 || v == 15 || v == 16;
 }
 inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
 

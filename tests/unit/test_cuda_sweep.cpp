@@ -162,7 +162,7 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
 // path goes unchecked whichever is the default.
 TEST(CudaSweep, EverySolvePathEqualsCpu) {
   SKIP_WITHOUT_GPU();
-  for_each_variant({"4", "6", "7", "8", "10", "11", "12"}, [] { expect_same_on_random_trials(3); });
+  for_each_variant({"4", "6", "7", "8", "10", "11", "12", "13", "14", "15", "16"}, [] { expect_same_on_random_trials(3); });
 }
 
 // A load that lifts the pelvis off most of the head: the first pass drops most springs, so the
@@ -184,7 +184,7 @@ TEST(CudaSweep, EveryPathEqualsCpuWhenTheFirstPassDropsMostSprings) {
   req.params = mechanics_params(config, model);
   req.anterior_deg = {-20, -5, 10, 25};
   req.lateral_deg = {-15, 0, 15, 30};
-  for_each_variant({"4", "8", "10", "11", "12"}, [&] { EXPECT_GT(expect_same(req), 8); });
+  for_each_variant({"4", "8", "10", "11", "12", "15"}, [&] { EXPECT_GT(expect_same(req), 8); });
 }
 
 TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {

@@ -1,0 +1,150 @@
+// The weights-and-assembly pass on the FP64 tensor cores (variant 15): the stiffness sums of a
+// block's poses are the product W (poses x rows) . Khat (rows x 42) of sweep-math.md, taken
+// tile by tile with warp matrix multiply-accumulates (WMMA, 8 x 8 x 4 doubles) instead of 42
+// multiply-adds per row on every thread. Each thread still computes its pose's weights, area
+// moments, candidate bits and set hash with the shared per-triangle code (detail::add_row
+// without assembly), in the same order as every other path; only the stiffness sums are added
+// in another order (the tensor cores' own), so they agree with the CPU's to rounding, not bit
+// for bit. Device code only; needs sm_80 or newer.
+#pragma once
+#include <cuda_runtime.h>
+#include <mma.h>
+
+#include <cstdint>
+
+#include "coxa/detail/pose_solve.hpp"
+#include "pose_tiles.cuh"
+
+namespace coxa::cuda {
+
+// Rows of a weights tile per matrix step (four k-steps of 4); a warp stages its 32 poses'
+// weights for them in shared memory (the WMMA operand A).
+constexpr int kMmaRows = 16;
+// The 42 stiffness columns (Khat then Kcheck) as six 8-wide tiles: columns 42..47 read on into
+// the next row and land in output columns that are dropped.
+constexpr int kMmaColTiles = 6;
+
+struct MmaStage {
+  double w[4][32 * kMmaRows];  // per warp: its poses' weights, pose-major (ldm kMmaRows)
+};
+
+namespace mma = nvcuda::wmma;
+using MmaAcc = mma::fragment<mma::accumulator, 8, 8, 4, double>;
+
+// Adds the warp's accumulated products to each lane's pose sums (k: columns 0..20, c: 21..41)
+// and clears them; the staging area carries one column tile at a time.
+__device__ inline void mma_flush(MmaAcc (&acc)[4][kMmaColTiles], double* stage, double* k, double* c) {
+  const int lane = threadIdx.x & 31;
+#pragma unroll
+  for (int nt = 0; nt < kMmaColTiles; ++nt) {
+    __syncwarp();
+#pragma unroll
+    for (int mt = 0; mt < 4; ++mt) mma::store_matrix_sync(stage + mt * 8 * 8, acc[mt][nt], 8, mma::mem_row_major);
+    __syncwarp();
+#pragma unroll
+    for (int i = 0; i < 8; ++i) {
+      const int col = nt * 8 + i;
+      const double x = stage[lane * 8 + i];
+      if (col < 21) k[col] += x;
+      else if (col < 42) c[col - 21] += x;
+    }
+#pragma unroll
+    for (int mt = 0; mt < 4; ++mt) mma::fill_fragment(acc[mt][nt], 0.0);
+  }
+  __syncwarp();
+}
+
+// acc += W (the warp's 32 x kMmaRows weights) . Khat rows [r0, r0 + kMmaRows) of the tile.
+__device__ inline void mma_accumulate(MmaAcc (&acc)[4][kMmaColTiles], const double* w_stage, const double* k_tile,
+                                      int r0) {
+  mma::fragment<mma::matrix_a, 8, 8, 4, double, mma::row_major> a[4];
+  mma::fragment<mma::matrix_b, 8, 8, 4, double, mma::row_major> b;
+#pragma unroll
+  for (int ks = 0; ks < kMmaRows / 4; ++ks) {
+#pragma unroll
+    for (int mt = 0; mt < 4; ++mt) mma::load_matrix_sync(a[mt], w_stage + mt * 8 * kMmaRows + ks * 4, kMmaRows);
+#pragma unroll
+    for (int nt = 0; nt < kMmaColTiles; ++nt) {
+      mma::load_matrix_sync(b, k_tile + (r0 + ks * 4) * 42 + nt * 8, 42);
+#pragma unroll
+      for (int mt = 0; mt < 4; ++mt) mma::mma_sync(acc[mt][nt], a[mt], b, acc[mt][nt]);
+    }
+  }
+}
+
+// One thread's weights of tile rows [r0, r0 + kMmaRows) (tile row r = model row e0 + r), those
+// of group `fixed_group` only (the other group's rows weigh 0 here): staged for the matrix
+// step, and the moments, set and candidate bits added as the shared code does.
+__device__ inline void mma_stage_weights(const detail::PoseTablesView& t, const detail::PoseFrame& f,
+                                         const detail::PoseBits& bits, bool live, bool fixed_group, int e0,
+                                         int e1, int r0, double* w_row, detail::GroupSums& g,
+                                         std::uint32_t& word) {
+  const double* hc = fixed_group ? f.head_fixed : f.head_moving;
+  for (int r = 0; r < kMmaRows; ++r) {
+    const int e = e0 + r0 + r;
+    const bool mine = live && e < e1 && (e >= t.n_moving) == fixed_group;
+    const double w = mine ? detail::weight_from(t, hc, e) : 0.0;
+    w_row[r] = w;
+    if (!mine) continue;
+    if (w > 0.0) {
+      word |= 1u << (e & 31);
+      detail::add_row<false>(t, e, w, 1.0, g);
+    }
+    if ((e & 31) == 31 || e + 1 == t.n) {
+      bits.candidate[(e >> 5) * bits.stride] |= word;
+      word = 0;
+    }
+  }
+}
+
+// The weights pass of tiled_pose_weights with the stiffness sums from the tensor cores.
+__device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                                        const detail::PoseBits& bits, detail::PoseSums& s, bool live,
+                                        WeightsTile& tile, MmaStage& stage) {
+  detail::clear_sums(s);
+  if (live) detail::clear_candidates(v, bits);
+  // Rows past a partial tile are read (times a zero weight): no uninitialised NaN may be there.
+  for (int i = threadIdx.x; i < kTile * 42; i += blockDim.x) tile.k[i] = 0.0;
+  MmaAcc acc[4][kMmaColTiles];
+#pragma unroll
+  for (int mt = 0; mt < 4; ++mt)
+#pragma unroll
+    for (int nt = 0; nt < kMmaColTiles; ++nt) mma::fill_fragment(acc[mt][nt], 0.0);
+  double* w_stage = stage.w[threadIdx.x >> 5];
+  double* w_row = w_stage + (threadIdx.x & 31) * kMmaRows;
+  detail::GroupSums g;
+  detail::clear_group(g);
+  std::uint32_t word = 0;
+  bool fixed = false;  // the walk has reached the fixed rows
+  for_each_weights_tile(v, tile, [](int, int) { return true; },
+                        [&](const detail::PoseTablesView& t, int e0, int e1) {
+                          for (int r0 = 0; r0 < e1 - e0; r0 += kMmaRows) {
+                            const int s1 = e0 + r0 + kMmaRows < e1 ? e0 + r0 + kMmaRows : e1;
+                            if (!fixed && s1 > v.n_moving) {  // the moving group ends in these rows
+                              if (e0 + r0 < v.n_moving) {
+                                mma_stage_weights(t, f, bits, live, false, e0, e1, r0, w_row, g, word);
+                                __syncwarp();
+                                mma_accumulate(acc, w_stage, tile.k, r0);
+                              }
+                              mma_flush(acc, w_stage, s.k_move, s.c_move);
+                              detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s);
+                              detail::clear_group(g);
+                              fixed = true;
+                            }
+                            __syncwarp();  // the previous step has read the staged weights
+                            mma_stage_weights(t, f, bits, live, fixed, e0, e1, r0, w_row, g, word);
+                            __syncwarp();
+                            mma_accumulate(acc, w_stage, tile.k, r0);
+                          }
+                        });
+  if (fixed) {
+    mma_flush(acc, w_stage, s.k_fix, s.c_fix);
+    detail::flush_group(g, false, s.k_fix, s.c_fix, s.first_fix, s);
+  } else {
+    mma_flush(acc, w_stage, s.k_move, s.c_move);
+    detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s);
+  }
+  if (live) detail::activate_candidates(v, bits);
+}
+
+}  // namespace coxa::cuda
