@@ -10,6 +10,7 @@
 #include <cuda_runtime.h>
 #include <mma.h>
 
+#include <cstddef>
 #include <cstdint>
 
 #include "coxa/detail/pose_solve.hpp"
@@ -23,6 +24,10 @@ constexpr int kMmaRows = 16;
 // The 42 stiffness columns (Khat then Kcheck) as six 8-wide tiles: columns 42..47 read on into
 // the next row and land in output columns that are dropped.
 constexpr int kMmaColTiles = 6;
+
+// The last row's columns 42..47 are read from what follows the stiffness rows in the tile.
+static_assert(offsetof(WeightsTile, geo) >= sizeof(double) * (kTile * 42 + 6),
+              "the WMMA operand B of the last tile row reads 6 doubles past the stiffness rows");
 
 struct MmaStage {
   double w[4][32 * kMmaRows];  // per warp: its poses' weights, pose-major (ldm kMmaRows)
@@ -104,6 +109,7 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
   detail::clear_sums(s);
   if (live) detail::clear_candidates(v, bits);
   // Rows past a partial tile are read (times a zero weight): no uninitialised NaN may be there.
+  // (The first use of the block's shared memory in the kernel: no barrier is needed before it.)
   for (int i = threadIdx.x; i < kTile * 42; i += blockDim.x) tile.k[i] = 0.0;
   MmaAcc acc[4][kMmaColTiles];
 #pragma unroll
