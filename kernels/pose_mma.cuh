@@ -26,8 +26,9 @@ constexpr int kMmaRows = 16;
 constexpr int kMmaColTiles = 6;
 
 // The last row's columns 42..47 are read from what follows the stiffness rows in the tile.
-static_assert(offsetof(WeightsTile, geo) >= sizeof(double) * (kTile * 42 + 6),
-              "the WMMA operand B of the last tile row reads 6 doubles past the stiffness rows");
+static_assert(offsetof(WeightsTile, geo) == sizeof(double) * kTile * 42 &&
+                  sizeof(WeightsTile) >= sizeof(double) * (kTile * 42 + 6),
+              "the WMMA operand B of the last tile row reads 6 doubles past the stiffness rows, into geo");
 
 struct MmaStage {
   double w[4][32 * kMmaRows];  // per warp: its poses' weights, pose-major (ldm kMmaRows)
