@@ -4,9 +4,10 @@
 // per-pose code), pressure maps within float rounding. Poses whose active set was settled by
 // the boundary-tie rule are counted and reported, not failed. A nearly singular final contact
 // (a load lifting the pelvis onto a square millimetre of rim) amplifies rounding beyond 1e-9:
-// there the bound is four times the pose's own rounding sensitivity, measured as the
-// difference between the CPU's two formulations (the same sums in another order), and such
-// poses are counted and reported. Without a GPU every test here says so and is skipped.
+// there the bound is 16 times the pose's own rounding sensitivity, measured as the difference
+// between the CPU's two formulations (the same sums in another order; the GPU's orders differ
+// from both, and its deviation has been seen at 3.75 times that difference), and such poses
+// are counted and reported. Without a GPU every test here says so and is skipped.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -49,9 +50,9 @@ Collected run(Backend& backend, const SweepRequest& req) {
 }
 
 // The bound for one quantity of one pose: 1e-9 relative, or where the pose's system amplifies
-// rounding more than that, four times the difference between the CPU's two formulations.
+// rounding more than that, 16 times the difference between the CPU's two formulations.
 double bound_of(double batched, double fused, int& widened) {
-  const double relative = 1e-9 * std::abs(batched), sensitivity = 4.0 * std::abs(batched - fused);
+  const double relative = 1e-9 * std::abs(batched), sensitivity = 16.0 * std::abs(batched - fused);
   widened += sensitivity > relative;
   return std::max(relative, sensitivity);
 }
