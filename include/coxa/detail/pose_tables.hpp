@@ -165,10 +165,17 @@ COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t
   // A whole word of one frame with every row in it (the usual word of a pass: most springs
   // are candidates and stay active) runs without a test and branch per row: the same calls
   // in the same order, a quarter fewer instructions per row on a GPU.
-  if (rows == 0xffffffffu && b1 - b0 == 32 && (b1 <= v.n_moving || b0 >= v.n_moving)) {
-    const Disp6& x = b1 <= v.n_moving ? vm : u;
-    for (int k = 0; k < 32; ++k, b += 6) fn(b0 + k, strain_of(b, x));
-    return;
+  // (One loop per frame, not a reference chosen between them: on a GPU that would put both
+  // displacements in local memory.)
+  if (rows == 0xffffffffu && b1 - b0 == 32) {
+    if (b1 <= v.n_moving) {
+      for (int k = 0; k < 32; ++k, b += 6) fn(b0 + k, strain_of(b, vm));
+      return;
+    }
+    if (b0 >= v.n_moving) {
+      for (int k = 0; k < 32; ++k, b += 6) fn(b0 + k, strain_of(b, u));
+      return;
+    }
   }
   if (b1 <= v.n_moving) {
     for (int e = b0; e < b1; ++e, b += 6)
