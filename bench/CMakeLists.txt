@@ -11,6 +11,9 @@ target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_core benchmark::benchma
 add_executable(coxa_bench_sweep bench_sweep.cpp)
 target_link_libraries(coxa_bench_sweep PRIVATE coxa_core benchmark::benchmark)
 
+add_executable(coxa_bench_pose_stages bench_pose_stages.cpp)
+target_link_libraries(coxa_bench_pose_stages PRIVATE coxa_core benchmark::benchmark)
+
 if(COXA_BUILD_TESTS)
   add_test(NAME bench_smoke_single_pose
            COMMAND ${CMAKE_COMMAND}
@@ -23,6 +26,12 @@ if(COXA_BUILD_TESTS)
                    -DBENCH=$<TARGET_FILE:coxa_bench_sweep>
                    -DFILTER=BM_Sweep/13/0/1/8
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_sweep.json
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  add_test(NAME bench_smoke_pose_stages
+           COMMAND ${CMAKE_COMMAND}
+                   -DBENCH=$<TARGET_FILE:coxa_bench_pose_stages>
+                   -DFILTER=BM_PoseStages/13/2
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_pose_stages.json
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
   add_test(NAME bench_smoke_prepare_ct
            COMMAND ${CMAKE_COMMAND}
