@@ -348,3 +348,67 @@ TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {
 
 }  // namespace
 }  // namespace coxa
+
+namespace coxa {
+namespace {
+
+// The updates and the pressures take a candidate's weight from candidate_weight, without the
+// tests of triangle_weight: for every candidate it must be the same number, bit for bit, or the
+// sums moved by an update would not cancel those the weights pass added. Both frames (a plane
+// cut leaves triangles with the pelvis), gaps from the table and a constant thickness, with the
+// gap and facing limits tightened so that the rule rejects rows too.
+TEST(PoseWeights, ACandidatesWeightIsTheWeightRulesBitForBit) {
+  const Socket sphere_cut = socket(24);
+  const Socket plane_cut = [&] {
+    Socket s{sphere_cut.model, {}};
+    Cut cut;
+    cut.shape = CutShape::plane;
+    cut.axis = Eigen::Vector3d(0.3, -0.2, 1.0).normalized();
+    s.fragment = cut_fragment(s.model, nullptr, cut);
+    return s;
+  }();
+  const double kIdentity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, kZero[3] = {0, 0, 0};
+  for (const Socket* s : {&sphere_cut, &plane_cut}) {
+    double median_gap_mm = 0.0;
+    for (bool constant : {false, true}) {
+      MechanicsParams params = mechanics_params(Config{}, s->model);
+      if (constant) params.constant_thickness_mm = 1.5;
+      const SweepTables tables = build_sweep_tables(s->model, s->fragment, params, JointSurfaceConfig{});
+      detail::PoseTablesView v = tables.view();
+      // Limits tight enough that both tests reject rows at these poses: the gap limit at the
+      // median gap of the unmoved joint, and a facing limit of 0 degrees (a row whose normal
+      // turns further from the head than it was is dropped).
+      if (!constant) {
+        std::vector<double> gap;
+        const detail::PoseFrame unmoved = detail::make_pose_frame(v, kIdentity, kZero);
+        for (int e = 0; e < v.n; ++e) gap.push_back(1.0 / detail::candidate_weight(v, unmoved, e));
+        std::nth_element(gap.begin(), gap.begin() + gap.size() / 2, gap.end());
+        median_gap_mm = gap[gap.size() / 2];
+      }
+      v.max_gap_mm = median_gap_mm;
+      v.cos_max_normal = 1.0;
+      int candidates = 0, rejected = 0, fixed_candidates = 0;
+      for (const Pose& pose : random_poses(11, 6)) {
+        double r[9], t[3];
+        pose_transform(pose, r, t);
+        const detail::PoseFrame f = detail::make_pose_frame(v, r, t);
+        for (int e = 0; e < v.n; ++e) {
+          const double w = detail::triangle_weight(v, f, e);
+          if (!(w > 0.0)) {
+            ++rejected;
+            continue;
+          }
+          ++candidates;
+          fixed_candidates += e >= v.n_moving;
+          ASSERT_EQ(detail::candidate_weight(v, f, e), w) << "row " << e;
+        }
+      }
+      EXPECT_GT(candidates, 0);
+      EXPECT_GT(rejected, 0);  // the tests did reject rows: the rule was exercised both ways
+      if (s == &plane_cut) EXPECT_GT(fixed_candidates, 0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace coxa
