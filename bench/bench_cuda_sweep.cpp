@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
         dev.wait();
         best = std::min(best, dev.kernel_ms());
       }
-      if (variant == 8) {  // how often the one-scan passes needed a second decision
+      if (variant == coxa::cuda::kDefaultKernelVariant) {  // how often the one-scan passes decided twice
         for (std::size_t i = 0; i < poses; ++i) {
           rescans += dev.totals()[i].rescans;
           reverts += dev.totals()[i].reverts;

@@ -29,7 +29,7 @@ inline constexpr int kWeightsTimingVariant = 3;
 inline constexpr bool is_kernel_variant(int v) {
   return v == 4 || v == 6 || v == 7 || v == 8 || v == 10 || v == 11 || v == 12 || v == 13 || v == 14 || v == 15 || v == 16;
 }
-inline constexpr int kDefaultKernelVariant = 8;  // the fastest in bench/RESULTS.md
+inline constexpr int kDefaultKernelVariant = 12;  // the fastest measured (bench/RESULTS.md, session 4 run A)
 
 class DeviceSweep {
  public:

@@ -7,7 +7,7 @@
 # COXA_CHECK_VARIANTS="6 7" runs the equivalence tests once more per named variant (the GPU
 # suite already runs every variant against the CPU: CudaSweep.EverySolvePathEqualsCpu);
 # COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant);
-# COXA_CHECK_NCU=1 adds Nsight Compute profiles (COXA_CHECK_NCU_VARIANTS, default 8); a blank
+# COXA_CHECK_NCU=1 adds Nsight Compute profiles (COXA_CHECK_NCU_VARIANTS, default 12); a blank
 # COXA_CHECK_SANITIZE (" ") runs no sanitizer.
 set -uo pipefail
 # Every log lands in $W; after each stage publish packs them all into $OUT/all.tar.gz (a lent
@@ -45,10 +45,10 @@ timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"
 echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
 publish
 # COXA_CHECK_NCU=1: Nsight Compute on one launch of each kernel of COXA_CHECK_NCU_VARIANTS
-# (default 8) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
+# (default 12, the default kernel) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
 # SASS with its sampled stalls per instruction (source page, CSV, gzipped) - where the time goes.
 if [ -n "${COXA_CHECK_NCU:-}" ]; then
-  for v in ${COXA_CHECK_NCU_VARIANTS:-8}; do
+  for v in ${COXA_CHECK_NCU_VARIANTS:-12}; do
     # The bench's first launch is a 16-pose warm-up: the second (its first sweep) is profiled.
     COXA_CUDA_KERNEL_VARIANT=$v timeout 150 ncu --kernel-name regex:pose --launch-skip 1 --launch-count 1 --set full -o "/tmp/ncu_$v" \
       ./bench/coxa_bench_cuda_sweep --poses 100000 --variants "$v" --cpu-poses 16 >"$OUT/ncu_run_$v.log" 2>&1
@@ -61,7 +61,7 @@ if [ -n "${COXA_CHECK_NCU:-}" ]; then
 fi
 # COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants),
 # last because the slowest; COXA_CHECK_SANITIZE_FILTER the test they run (a smaller one for racecheck).
-for pair in ${COXA_CHECK_SANITIZE:-memcheck:8 racecheck:8 memcheck:10}; do
+for pair in ${COXA_CHECK_SANITIZE:-memcheck:12 racecheck:12 memcheck:10}; do
   tool=${pair%%:*}; variant=${pair##*:}
   # COXA_CHECK_SANITIZE_CMD (say "./bench/coxa_bench_cuda_sweep --poses 1000 --variants 15
   # --cpu-poses 16") runs that instead of the test: the named variant's kernels alone, small.
