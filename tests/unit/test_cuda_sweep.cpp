@@ -95,6 +95,9 @@ int expect_same(const SweepRequest& req) {
     EXPECT_EQ(bad, 0u) << "first differing pressure value " << first_bad << ": cpu "
                        << a.fields[first_bad] << ", cuda " << b.fields[first_bad];
   }
+  // Nearly singular poses are the exception in every case here: were most poses compared at
+  // their sensitivity, the comparison would say little (and the CPU pair would disagree).
+  EXPECT_LE(4 * ill_conditioned, ok) << "poses compared at their rounding sensitivity";
   std::printf("[ cuda ] %zu poses, %d ok, %d settled by the boundary-tie rule, %d compared at their "
               "rounding sensitivity (beyond 1e-9)\n", poses, ok, ambiguous, ill_conditioned);
   return ok;
