@@ -51,9 +51,10 @@ Collected run(Backend& backend, const SweepRequest& req) {
 
 // The bound for one quantity of one pose: 1e-9 relative, or where the pose's system amplifies
 // rounding more than that, 16 times the difference between the CPU's two formulations.
-double bound_of(double batched, double fused, int& widened) {
+// `widened` counts the quantities whose GPU value needed the wider bound.
+double bound_of(double batched, double fused, double gpu, int& widened) {
   const double relative = 1e-9 * std::abs(batched), sensitivity = 16.0 * std::abs(batched - fused);
-  widened += sensitivity > relative;
+  widened += std::abs(gpu - batched) > relative;
   return std::max(relative, sensitivity);
 }
 
@@ -79,11 +80,11 @@ int expect_same(const SweepRequest& req) {
     ++ok;
     int widened = 0;
     EXPECT_NEAR(y.peak_pressure_mpa, x.peak_pressure_mpa,
-                bound_of(x.peak_pressure_mpa, z.peak_pressure_mpa, widened)) << i;
+                bound_of(x.peak_pressure_mpa, z.peak_pressure_mpa, y.peak_pressure_mpa, widened)) << i;
     EXPECT_NEAR(y.mean_pressure_mpa, x.mean_pressure_mpa,
-                bound_of(x.mean_pressure_mpa, z.mean_pressure_mpa, widened)) << i;
+                bound_of(x.mean_pressure_mpa, z.mean_pressure_mpa, y.mean_pressure_mpa, widened)) << i;
     EXPECT_NEAR(y.contact_area_mm2, x.contact_area_mm2,
-                bound_of(x.contact_area_mm2, z.contact_area_mm2, widened)) << i;
+                bound_of(x.contact_area_mm2, z.contact_area_mm2, y.contact_area_mm2, widened)) << i;
     ill_conditioned += widened > 0;
   }
   if (req.fields) {
