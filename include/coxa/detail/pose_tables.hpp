@@ -92,30 +92,39 @@ COXA_HD PoseFrame make_pose_frame(const PoseTablesView& v, const double* r, cons
 // surface (gap not in (0, max_gap], or turned away from the head) - as posed_model decides.
 // The head centre comes as three scalars: a GPU keeps them in registers, where a pointer
 // chosen per row would put both frames' copies in local memory.
+// Triangle e's offset d from the head centre (hx, hy, hz), |d|, and its cartilage gap at this
+// pose: the one computation weight_at and candidate_weight_at share, so that they agree bit for
+// bit (the updates remove what the weights pass added).
+struct TriangleGap {
+  double dx, dy, dz, radial, measured;
+};
+COXA_HD TriangleGap triangle_gap(const PoseTablesView& v, double hx, double hy, double hz, int e) {
+  TriangleGap g;
+  g.dx = hx - v.ox[e], g.dy = hy - v.oy[e], g.dz = hz - v.oz[e];
+  g.radial = sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+  g.measured = v.thickness_mm ? v.thickness_mm[e] + (g.radial - v.radial0_mm[e]) : g.radial - v.head_radius_mm;
+  return g;
+}
+// The spring weight 1/h for a gap (the constant thickness, if set, instead).
+COXA_HD double weight_of_gap(const PoseTablesView& v, double measured) {
+  const double h = v.constant_thickness_mm > 0 ? v.constant_thickness_mm : max_of(measured, v.min_thickness_mm);
+  return 1.0 / h;
+}
 COXA_HD double weight_at(const PoseTablesView& v, double hx, double hy, double hz, int e) {
-  const double dx = hx - v.ox[e], dy = hy - v.oy[e], dz = hz - v.oz[e];
-  const double radial = sqrt(dx * dx + dy * dy + dz * dz);
-  const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
-                                         : radial - v.head_radius_mm;
+  const TriangleGap g = triangle_gap(v, hx, hy, hz, e);
   // Turned away: n.d / |d| < cos limit, compared as n.d < limit |d| (no FP64 division; a
   // zero |d| keeps the triangle either way, as the quotient's NaN did).
-  const double facing_times_radial = v.nx[e] * dx + v.ny[e] * dy + v.nz[e] * dz;
-  const bool keep = measured > 0.0 && measured <= v.max_gap_mm &&
-                    !(facing_times_radial < min_of(v.cos_max_normal, v.facing0[e] - 1e-12) * radial);
-  const double h = v.constant_thickness_mm > 0 ? v.constant_thickness_mm
-                                               : max_of(measured, v.min_thickness_mm);
-  return keep ? 1.0 / h : 0.0;
+  const double facing_times_radial = v.nx[e] * g.dx + v.ny[e] * g.dy + v.nz[e] * g.dz;
+  const bool keep = g.measured > 0.0 && g.measured <= v.max_gap_mm &&
+                    !(facing_times_radial < min_of(v.cos_max_normal, v.facing0[e] - 1e-12) * g.radial);
+  return keep ? weight_of_gap(v, g.measured) : 0.0;
 }
 // The weight of a triangle known to be a candidate at this pose (its bit is set in the pose's
-// candidate, active or next words): weight_at's 1/h, the same operations, without its tests.
-// The updates and the pressures need only these; the tests cost a third of weight_at.
+// candidate, active or next words): weight_at's 1/h without its tests. The updates and the
+// pressures need only this; the tests cost a third of weight_at.
 COXA_HD double candidate_weight_at(const PoseTablesView& v, double hx, double hy, double hz, int e) {
-  if (v.constant_thickness_mm > 0) return 1.0 / v.constant_thickness_mm;
-  const double dx = hx - v.ox[e], dy = hy - v.oy[e], dz = hz - v.oz[e];
-  const double radial = sqrt(dx * dx + dy * dy + dz * dz);
-  const double measured = v.thickness_mm ? v.thickness_mm[e] + (radial - v.radial0_mm[e])
-                                         : radial - v.head_radius_mm;
-  return 1.0 / max_of(measured, v.min_thickness_mm);
+  if (v.constant_thickness_mm > 0) return weight_of_gap(v, 0.0);
+  return weight_of_gap(v, triangle_gap(v, hx, hy, hz, e).measured);
 }
 COXA_HD double weight_from(const PoseTablesView& v, const double* hc, int e) {
   return weight_at(v, hc[0], hc[1], hc[2], e);
