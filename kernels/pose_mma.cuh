@@ -2,7 +2,7 @@
 // block's poses are the product W (poses x rows) . Khat (rows x 42) of sweep-math.md, taken
 // tile by tile with warp matrix multiply-accumulates (WMMA, 8 x 8 x 4 doubles) instead of 42
 // multiply-adds per row on every thread. Each thread still computes its pose's weights, area
-// moments, candidate bits and set hash with the shared per-triangle code (detail::add_row
+// moments, candidate bits and set hash with the shared per-triangle code (detail::weights_rows
 // without assembly), in the same order as every other path; only the stiffness sums are added
 // in another order (the tensor cores' own), so they agree with the CPU's to rounding, not bit
 // for bit. Device code only; needs sm_80 or newer.
@@ -79,28 +79,19 @@ __device__ inline void mma_accumulate(MmaAcc (&acc)[4][kMmaColTiles], const doub
 }
 
 // One thread's weights of tile rows [r0, r0 + kMmaRows) (tile row r = model row e0 + r), those
-// of group `fixed_group` only (the other group's rows weigh 0 here): staged for the matrix
-// step, and the moments, set and candidate bits added as the shared code does.
+// of group `fixed_group` only (the other group's rows, and rows past e1, weigh 0 here): staged
+// for the matrix step, and the moments, set and candidate bits added by the shared code
+// (detail::weights_rows without assembly, writing each weight into the stage).
 __device__ inline void mma_stage_weights(const detail::PoseTablesView& t, const detail::PoseFrame& f,
                                          const detail::PoseBits& bits, bool live, bool fixed_group, int e0,
-                                         int e1, int r0, double* w_row, detail::GroupSums& g,
-                                         std::uint32_t& word) {
-  const double* hc = fixed_group ? f.head_fixed : f.head_moving;
-  for (int r = 0; r < kMmaRows; ++r) {
-    const int e = e0 + r0 + r;
-    const bool mine = live && e < e1 && (e >= t.n_moving) == fixed_group;
-    const double w = mine ? detail::weight_from(t, hc, e) : 0.0;
-    w_row[r] = w;
-    if (!mine) continue;
-    if (w > 0.0) {
-      word |= 1u << (e & 31);
-      detail::add_row<false>(t, e, w, 1.0, g);
-    }
-    if ((e & 31) == 31 || e + 1 == t.n) {
-      bits.candidate[(e >> 5) * bits.stride] |= word;
-      word = 0;
-    }
-  }
+                                         int e1, int r0, double* w_row, detail::GroupSums& g) {
+  for (int r = 0; r < kMmaRows; ++r) w_row[r] = 0.0;
+  const int first = e0 + r0, end = first + kMmaRows < e1 ? first + kMmaRows : e1;
+  const int lo = fixed_group && first < t.n_moving ? t.n_moving : first;
+  const int hi = !fixed_group && end > t.n_moving ? t.n_moving : end;
+  if (live && lo < hi)
+    detail::weights_rows<false>(t, fixed_group ? f.head_fixed : f.head_moving, lo, hi, g, bits.candidate,
+                                bits.stride, w_row - first);
 }
 
 // The weights pass of tiled_pose_weights with the stiffness sums from the tensor cores.
@@ -121,7 +112,6 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
   double* w_row = w_stage + (threadIdx.x & 31) * kMmaRows;
   detail::GroupSums g;
   detail::clear_group(g);
-  std::uint32_t word = 0;
   bool fixed = false;  // the walk has reached the fixed rows
   for_each_weights_tile(v, tile, [](int, int) { return true; },
                         [&](const detail::PoseTablesView& t, int e0, int e1) {
@@ -129,7 +119,7 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
                             const int s1 = e0 + r0 + kMmaRows < e1 ? e0 + r0 + kMmaRows : e1;
                             if (!fixed && s1 > v.n_moving) {  // the moving group ends in these rows
                               if (e0 + r0 < v.n_moving) {
-                                mma_stage_weights(t, f, bits, live, false, e0, e1, r0, w_row, g, word);
+                                mma_stage_weights(t, f, bits, live, false, e0, e1, r0, w_row, g);
                                 __syncwarp();
                                 mma_accumulate(acc, w_stage, tile.k, r0);
                               }
@@ -139,7 +129,7 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
                               fixed = true;
                             }
                             __syncwarp();  // the previous step has read the staged weights
-                            mma_stage_weights(t, f, bits, live, fixed, e0, e1, r0, w_row, g, word);
+                            mma_stage_weights(t, f, bits, live, fixed, e0, e1, r0, w_row, g);
                             __syncwarp();
                             mma_accumulate(acc, w_stage, tile.k, r0);
                           }
