@@ -15,30 +15,17 @@ add_executable(coxa_bench_pose_stages bench_pose_stages.cpp)
 target_link_libraries(coxa_bench_pose_stages PRIVATE coxa_core benchmark::benchmark)
 
 if(COXA_BUILD_TESTS)
-  add_test(NAME bench_smoke_single_pose
-           COMMAND ${CMAKE_COMMAND}
-                   -DBENCH=$<TARGET_FILE:coxa_bench_single_pose>
-                   -DFILTER=BM_SolvePose/13
-                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_single_pose.json
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
-  add_test(NAME bench_smoke_sweep
-           COMMAND ${CMAKE_COMMAND}
-                   -DBENCH=$<TARGET_FILE:coxa_bench_sweep>
-                   -DFILTER=BM_Sweep/13/0/1/8
-                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_sweep.json
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
-  add_test(NAME bench_smoke_pose_stages
-           COMMAND ${CMAKE_COMMAND}
-                   -DBENCH=$<TARGET_FILE:coxa_bench_pose_stages>
-                   -DFILTER=BM_PoseStages/13/2
-                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_pose_stages.json
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
-  add_test(NAME bench_smoke_prepare_ct
-           COMMAND ${CMAKE_COMMAND}
-                   -DBENCH=$<TARGET_FILE:coxa_bench_prepare_ct>
-                   -DFILTER=BM_PrepareCt/128/112
-                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_prepare_ct.json
-                   -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  # One benchmark at its smoke size, its JSON checked by run_smoke.cmake.
+  function(add_bench_smoke name target filter)
+    add_test(NAME bench_smoke_${name}
+             COMMAND ${CMAKE_COMMAND} -DBENCH=$<TARGET_FILE:${target}> -DFILTER=${filter}
+                     -DOUT=${CMAKE_CURRENT_BINARY_DIR}/smoke_${name}.json
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/run_smoke.cmake)
+  endfunction()
+  add_bench_smoke(single_pose coxa_bench_single_pose BM_SolvePose/13)
+  add_bench_smoke(sweep coxa_bench_sweep BM_Sweep/13/0/1/8)
+  add_bench_smoke(pose_stages coxa_bench_pose_stages BM_PoseStages/13/2)
+  add_bench_smoke(prepare_ct coxa_bench_prepare_ct BM_PrepareCt/128/112)
   add_test(NAME bench_smoke_cohort
            COMMAND ${CMAKE_COMMAND}
                    -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/bench_cohort.sh
