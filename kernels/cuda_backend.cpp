@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <string>
 
 #include "coxa/backend.hpp"
 #include "coxa/error.hpp"
@@ -33,8 +34,12 @@ int kernel_variant() {
   const char* env = std::getenv("COXA_CUDA_KERNEL_VARIANT");
   if (!env || !*env) return cuda::kDefaultKernelVariant;
   const int v = std::atoi(env);
-  if (!cuda::is_kernel_variant(v))
-    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected 4, 6, 7, 8, 10, 11, 12, 13, 14, 15 or 16", env));
+  if (!cuda::is_kernel_variant(v)) {
+    std::string known;  // from the one list of variants (sweep_device.hpp)
+    for (int k = 0; k < 64; ++k)
+      if (cuda::is_kernel_variant(k)) known += (known.empty() ? "" : ", ") + std::to_string(k);
+    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected one of {}", env, known));
+  }
   return v;
 }
 
