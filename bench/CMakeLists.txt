@@ -6,7 +6,7 @@ add_executable(coxa_bench_single_pose bench_single_pose.cpp)
 target_link_libraries(coxa_bench_single_pose PRIVATE coxa_core benchmark::benchmark)
 
 add_executable(coxa_bench_prepare_ct bench_prepare_ct.cpp)
-target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_core benchmark::benchmark)
+target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_segmentation coxa_core benchmark::benchmark)
 
 add_executable(coxa_bench_sweep bench_sweep.cpp)
 target_link_libraries(coxa_bench_sweep PRIVATE coxa_core benchmark::benchmark)

@@ -5,7 +5,6 @@ file(GLOB COXA_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/geometry/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/config/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/imaging/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/segmentation/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/osteotomy/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/report/*.cpp)
@@ -48,10 +47,26 @@ if(COXA_NATIVE)
   endif()
 endif()
 
+# coxa_segmentation: bone segmentation of a CT and foreign label volumes. Its own library
+# because it links ITK (the Hessian of the sheetness filter, NRRD/NIfTI/MetaImage label
+# files; docs/dependencies.md): the GPU tests and benchmarks link coxa_core only, so ITK's
+# shared libraries need not travel to the GPU machine with them.
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKImageFeature ITKImageIntensity ITKSmoothing
+             ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta)
+find_package(Boost 1.74 REQUIRED)  # Boost.Graph's Boykov-Kolmogorov max-flow (header-only)
+file(GLOB COXA_SEGMENTATION_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/segmentation/*.cpp)
+add_library(coxa_segmentation STATIC ${COXA_SEGMENTATION_SOURCES})
+target_include_directories(coxa_segmentation PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(coxa_segmentation SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_link_libraries(coxa_segmentation PUBLIC coxa_core PRIVATE ${ITK_LIBRARIES} Boost::headers)
+target_compile_options(coxa_segmentation PRIVATE -Wall -Wextra
+  $<$<AND:$<BOOL:${COXA_NATIVE}>,$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
+
 file(GLOB COXA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(coxa ${COXA_CLI_SOURCES})
 target_include_directories(coxa PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(coxa PRIVATE coxa_core CLI11::CLI11)
+target_link_libraries(coxa PRIVATE coxa_segmentation coxa_core CLI11::CLI11)
 if(COXA_WITH_CUDA)
   target_link_libraries(coxa PRIVATE coxa_cuda)
 endif()

@@ -25,6 +25,22 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   return dir;
 }
 
+// The folder of the optional real data (docs/real-data.md): $COXA_DATA_DIR when set, else
+// ../shared/data beside the repository when it exists; empty when neither is there.
+inline std::filesystem::path data_dir() {
+  if (const char* env = std::getenv("COXA_DATA_DIR"); env && *env) return env;
+  const auto beside = std::filesystem::path(COXA_SOURCE_DIR) / ".." / "shared" / "data";
+  return std::filesystem::exists(beside) ? beside : std::filesystem::path{};
+}
+
+// The real-data file or folder `relative` under data_dir(); skips the test (saying which path
+// is missing and how to provide it) when it is absent.
+#define COXA_REAL_DATA_OR_SKIP(var, relative)                                                  \
+  const std::filesystem::path var = ::coxa::test::data_dir() / (relative);                     \
+  if (::coxa::test::data_dir().empty() || !std::filesystem::exists(var))                       \
+    GTEST_SKIP() << "real data " << (relative)                                                 \
+                 << " not found: set COXA_DATA_DIR to the folder that holds it (docs/real-data.md)"
+
 // Runs the coxa executable with `args` (a shell-quoted string); returns its exit code.
 inline int run_coxa(const std::string& args, const std::string& log_file = "/dev/null") {
   const std::string cmd = std::string("\"") + COXA_BINARY + "\" " + args + " >" + log_file + " 2>&1";

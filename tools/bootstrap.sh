@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libhdf5-dev zlib1g-dev libgdcm-dev
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
   libgtest-dev libbenchmark-dev
+  libinsighttoolkit5-dev libboost-graph-dev   # the segmentation (docs/dependencies.md)
   chromium fonts-dejavu-core   # the report's browser test (headless screenshot)
   libopenmpi-dev openmpi-bin
 )

@@ -39,4 +39,9 @@ struct PhantomTruth {
 // patient axes (direction = identity), the head near the volume centre.
 HuVolume make_phantom(const PhantomSpec& spec, PhantomTruth* truth = nullptr);
 
+// The phantom's ground truth on the same grid: which voxels the construction made pelvis (1)
+// or femur (2) bone, before blur and noise. For tests that need a segmentation they can trust
+// (the GPU tests, which do not link the segmentation) and to score the segmentation itself.
+LabelVolume make_phantom_labels(const PhantomSpec& spec);
+
 }  // namespace coxa

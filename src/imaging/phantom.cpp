@@ -58,10 +58,12 @@ double open_uniform(std::mt19937_64& rng) {
   return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
 
-// Geometry to HU, no blur or noise. Rows that no part's culling box reaches get the body
-// profile only.
-void rasterize(const HipGeometry& g, const VolumeGeometry& grid, std::vector<float>& hu,
-               unsigned threads) {
+// Geometry to voxel values, no blur or noise: `pick` turns a point's material into the value
+// (its HU, or its ground-truth label), `outside` the body profile's HU into the value of the
+// voxels no part reaches. Rows that no part's culling box reaches get the body profile only.
+template <typename T, typename Pick, typename Outside>
+void rasterize(const HipGeometry& g, const VolumeGeometry& grid, std::vector<T>& out,
+               unsigned threads, Pick pick, Outside outside) {
   const std::int64_t nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
   std::vector<float> body(static_cast<std::size_t>(nx * ny));
   for (std::int64_t j = 0; j < ny; ++j) {
@@ -72,9 +74,9 @@ void rasterize(const HipGeometry& g, const VolumeGeometry& grid, std::vector<flo
   }
   parallel_for(nz, threads, [&](std::int64_t k) {
     for (std::int64_t j = 0; j < ny; ++j) {
-      float* row = hu.data() + nx * (j + ny * k);
+      T* row = out.data() + nx * (j + ny * k);
       const float* body_row = body.data() + nx * j;
-      std::copy(body_row, body_row + nx, row);
+      for (std::int64_t i = 0; i < nx; ++i) row[i] = outside(body_row[i]);
       unsigned row_mask = 0;
       std::int64_t i_lo = nx, i_hi = -1;
       for (int part = 0; part < part_count; ++part) {
@@ -95,7 +97,7 @@ void rasterize(const HipGeometry& g, const VolumeGeometry& grid, std::vector<flo
         if (mask == 0) continue;
         const Vec p = grid.to_lps(
             Vec(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
-        row[i] = point_hu(g, p, body_row[i], mask);
+        row[i] = pick(point_material(g, p, body_row[i], mask));
       }
     }
   });
@@ -207,7 +209,8 @@ HuVolume make_phantom_threads(const PhantomSpec& spec, PhantomTruth* truth, unsi
   const std::int64_t nx = grid.dims[0], ny = grid.dims[1], nz = grid.dims[2];
 
   std::vector<float> hu(static_cast<std::size_t>(grid.voxel_count()));
-  rasterize(g, grid, hu, threads);
+  rasterize(g, grid, hu, threads, [](const Material& m) { return m.hu; },
+            [](float body) { return body; });
   if (spec.blur_mm > 0) {
     gaussian_blur(hu, grid.dims,
                   {spec.blur_mm / grid.spacing_mm.x(), spec.blur_mm / grid.spacing_mm.y(),
@@ -265,6 +268,25 @@ HuVolume make_phantom_threads(const PhantomSpec& spec, PhantomTruth* truth, unsi
 
 HuVolume make_phantom(const PhantomSpec& spec, PhantomTruth* truth) {
   return phantom_detail::make_phantom_threads(spec, truth, 0);
+}
+
+LabelVolume make_phantom_labels(const PhantomSpec& spec) {
+  using namespace phantom_detail;
+  validate(spec);
+  const VolumeGeometry grid = phantom_grid(spec);
+  const HipGeometry g = build_geometry(spec, grid);
+  LabelVolume out;
+  out.geometry = grid;
+  out.data.resize(static_cast<std::size_t>(grid.voxel_count()));
+  rasterize(g, grid, out.data, 0, [](const Material& m) { return m.label; },
+            [](float) { return std::uint8_t{label_background}; });
+  if (spec.side == Side::left) {  // mirrored exactly as make_phantom mirrors the HU
+    const std::int64_t nx = grid.dims[0];
+    for (std::size_t row = 0; row < out.data.size(); row += static_cast<std::size_t>(nx))
+      std::reverse(out.data.begin() + static_cast<std::ptrdiff_t>(row),
+                   out.data.begin() + static_cast<std::ptrdiff_t>(row) + nx);
+  }
+  return out;
 }
 
 }  // namespace coxa

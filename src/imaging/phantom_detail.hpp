@@ -114,6 +114,12 @@ float body_hu(const HipGeometry& g, double x, double y);
 // HU before blur and noise at p; `mask` has bit (1 << part) set for the parts to evaluate
 // (a cleared part is treated as absent: correct wherever p lies outside its index box).
 float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask);
+// The same point's HU and which bone it belongs to (the phantom's ground-truth labels).
+struct Material {
+  float hu;
+  std::uint8_t label;  // label_background / label_pelvis / label_femur (volume.hpp)
+};
+Material point_material(const HipGeometry& g, const Vec& p, float body, unsigned mask);
 inline constexpr unsigned k_all_parts = (1u << part_count) - 1;
 
 // Runs fn(0..n-1) on `threads` threads (0: hardware concurrency). Each index's work must be

@@ -229,7 +229,7 @@ float body_hu(const HipGeometry& g, double x, double y) {
   return inside(g.body_ax - g.fat_mm, g.body_ay - g.fat_mm) ? hu_muscle : hu_fat;
 }
 
-float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
+Material point_material(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
   const auto on = [mask](Part part) { return ((mask >> part) & 1u) != 0; };
   const Vec q = p - g.center;
   const double rq = q.norm();
@@ -255,8 +255,8 @@ float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
       cortex = k_cortex_shaft_mm;
       shaft = true;
     }
-    if (s_femur > -cortex) return hu_cortical;
-    return (shaft && p.z() < g.marrow_top_z) ? hu_marrow : hu_trabecular;
+    if (s_femur > -cortex) return {hu_cortical, label_femur};
+    return {(shaft && p.z() < g.marrow_top_z) ? hu_marrow : hu_trabecular, label_femur};
   }
 
   // Pelvis: union of its parts, cut by the opening plane, the socket sphere and the fossa,
@@ -267,9 +267,13 @@ float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
   if (s < 0) {
     s = std::max({s, g.open_normal.dot(q), g.socket_radius - rq, -fossa_sdf(g, q, rq),
                   k_pelvis_clearance_mm - s_rest});
-    if (s < 0) return s > -k_cortex_pelvis_mm ? hu_cortical : hu_trabecular;
+    if (s < 0) return {s > -k_cortex_pelvis_mm ? hu_cortical : hu_trabecular, label_pelvis};
   }
-  return soft;
+  return {soft, label_background};
+}
+
+float point_hu(const HipGeometry& g, const Vec& p, float body, unsigned mask) {
+  return point_material(g, p, body, mask).hu;
 }
 
 }  // namespace coxa::phantom_detail

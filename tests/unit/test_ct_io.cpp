@@ -16,6 +16,7 @@
 
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 
@@ -529,9 +530,7 @@ TEST(CtIo, RefusesSingleSliceVolume) {
 }
 
 TEST(CtIo, ReadsTotalSegmentatorExample) {
-  const fs::path path =
-      fs::path(COXA_SHARED_DATA_DIR) / "totalsegmentator-example-ct" / "example_ct.nii.gz";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data missing: " << path;
+  COXA_REAL_DATA_OR_SKIP(path, "totalsegmentator-example-ct/example_ct.nii.gz");
   const coxa::CtImage image = coxa::read_ct(path);
   const auto& g = image.hu.geometry;
   EXPECT_EQ(g.dims[0], 122);

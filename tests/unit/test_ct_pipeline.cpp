@@ -142,19 +142,20 @@ TEST(CtPipeline, IdentifyingDicomFieldsNeverReachTheOutputs) {
   }
 }
 
+TEST(CtPipeline, RealCtWithTheHeadsCutOffExitsThreeAndWritesNothing) {
+  const auto dir = test::scratch_dir("ct-refusal-real");
+  // A real CT whose field of view cuts the femoral heads off.
+  COXA_REAL_DATA_OR_SKIP(real, "totalsegmentator-example-ct/example_ct.nii.gz");
+  const auto out = dir / "real.h5";
+  const auto log = dir / "real.log";
+  EXPECT_EQ(test::run_coxa("prepare " + real.string() + " --side right --out " + out.string(),
+                           log.string()),
+            3);
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(CtPipeline, RefusalsExitThreeAndWriteNothing) {
   const auto dir = test::scratch_dir("ct-refusals");
-  // A real CT whose field of view cuts the femoral heads off.
-  const fs::path real = fs::path(COXA_SHARED_DATA_DIR) / "totalsegmentator-example-ct" /
-                        "example_ct.nii.gz";
-  if (fs::exists(real)) {
-    const auto out = dir / "real.h5";
-    const auto log = dir / "real.log";
-    EXPECT_EQ(test::run_coxa("prepare " + real.string() + " --side right --out " + out.string(),
-                             log.string()),
-              3);
-    EXPECT_FALSE(fs::exists(out));
-  }
   // No bone: a water phantom.
   HuVolume water;
   water.geometry.dims = {40, 40, 30};

@@ -16,6 +16,7 @@
 
 #include "coxa/error.hpp"
 #include "coxa/mesh.hpp"
+#include "test_support.hpp"
 
 namespace fs = std::filesystem;
 
@@ -379,9 +380,7 @@ TEST(MeshIo, ObjQuadsSlashesAndNegativeIndices) {
 }
 
 TEST(MeshIo, RealFemoralHeadCartilageStl) {
-  const fs::path path = fs::path(COXA_SHARED_DATA_DIR) / "visible-human-female-right-hip" /
-                        "VHF_Right_Cartilage_FemurHead_smooth.stl";
-  if (!fs::exists(path)) GTEST_SKIP() << "shared data not present: " << path;
+  COXA_REAL_DATA_OR_SKIP(path, "visible-human-female-right-hip/VHF_Right_Cartilage_FemurHead_smooth.stl");
   const coxa::TriangleMesh mesh = coxa::read_mesh(path);
   EXPECT_EQ(mesh.triangle_count(), 22948u);
   EXPECT_EQ(mesh.vertex_count(), 11476u);

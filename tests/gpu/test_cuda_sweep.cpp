@@ -20,7 +20,6 @@
 #include "coxa/backend.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/phantom.hpp"
-#include "coxa/segmentation.hpp"
 #include "coxa/sweep.hpp"
 #include "test_support.hpp"
 
@@ -212,7 +211,8 @@ TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {
   spec.nx = spec.ny = 176;
   spec.nz = 150;
   const HuVolume ct = make_phantom(spec);
-  LabelVolume labels = segment_hip(ct, SegmentationOptions{});
+  // The phantom's ground-truth labels: this executable does not link the segmentation.
+  LabelVolume labels = make_phantom_labels(spec);
   const JointModel model = prepare_from_ct(ct, labels, Side::right, JointSurfaceConfig{});
   SweepRequest req;
   req.model = &model;
