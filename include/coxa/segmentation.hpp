@@ -1,6 +1,7 @@
-// Bone segmentation of a hip CT into pelvis and femur of one side (physics.md section 6 and
-// the CT-to-model issue): threshold, connected components, hole filling, and separation of
-// pelvis and femur where the threshold joins them across the joint space.
+// Bone segmentation of a hip CT into pelvis and femur of one side (docs/segmentation.md):
+// threshold, connected components, hole filling, and, where the threshold joins pelvis and femur
+// across the joint space, a minimum cut between a femur seed and a pelvis seed placed from the
+// femoral head that a Hough transform finds, cheap where the Hessian shows a dark plate.
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
@@ -20,8 +21,10 @@ struct SegmentationOptions {
 struct SegmentationReport {
   std::int64_t bone_voxels = 0;
   int components = 0;            // connected bone components above the size floor
-  bool separated_by_erosion = false;  // pelvis and femur were joined and had to be split
-  int erosion_steps = 0;
+  // How pelvis and femur were told apart: "components" (the threshold left them apart) or
+  // "graph_cut" (joined across the joint space and cut there).
+  std::string split_method;
+  double cut_r_out_mm = 0;  // graph_cut: the pelvis seed lay this far from the head centre
   std::int64_t pelvis_voxels = 0, femur_voxels = 0;
 };
 

@@ -13,13 +13,16 @@ void add_global_options(CLI::App& app, GlobalOptions& o) {
                  "Override one config key, section.key=value (repeatable, beats --config)");
   app.add_flag("--json", o.json, "Print a machine-readable summary on stdout (logs go to stderr)");
   app.add_flag("--quiet", o.quiet, "Only warnings and errors on stderr");
+  app.add_flag("--verbose", o.verbose, "Also the steps' details on stderr (debug log)");
   app.add_option("--threads", o.threads, "CPU threads (0 = all cores)")->check(CLI::NonNegativeNumber);
 }
 
 void setup_logging(const GlobalOptions& o) {
   auto logger = spdlog::stderr_color_mt("coxa");
   logger->set_pattern("[%H:%M:%S] %^%l%$: %v");
-  logger->set_level(o.quiet || o.json ? spdlog::level::warn : spdlog::level::info);
+  logger->set_level(o.quiet || o.json ? spdlog::level::warn
+                    : o.verbose      ? spdlog::level::debug
+                                     : spdlog::level::info);
   spdlog::set_default_logger(logger);
 }
 

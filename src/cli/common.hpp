@@ -14,6 +14,7 @@ struct GlobalOptions {
   std::vector<std::string> overrides;  // --set section.key=value
   bool json = false;
   bool quiet = false;
+  bool verbose = false;  // debug log on stderr (--quiet and --json win)
   int threads = 0;  // 0 = all cores
 };
 

@@ -41,7 +41,7 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
   const double t_seg = seconds_since(t1);
   spdlog::info("segmented: pelvis {} voxels, femur {} voxels{} ({:.2f} s)",
                seg_report.pelvis_voxels, seg_report.femur_voxels,
-               seg_report.separated_by_erosion ? ", split across the joint space" : "", t_seg);
+               seg_report.split_method == "graph_cut" ? ", cut across the joint space" : "", t_seg);
 
   CtPrepareReport report;
   const auto t2 = std::chrono::steady_clock::now();

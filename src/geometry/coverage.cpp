@@ -19,7 +19,7 @@ Coverage measure_coverage(const AcetabularDepth& depth, double head_radius_mm,
                           double max_gap_mm) {
   auto covered = [&](const Eigen::Vector3d& d) {
     const double r = depth(d);
-    return (r > head_radius_mm - 1.0 && r <= head_radius_mm + max_gap_mm) ? r : -1.0;
+    return covers_head(r, head_radius_mm, max_gap_mm) ? r : -1.0;
   };
   Coverage c;
   const Eigen::Vector3d lateral = Eigen::Vector3d::UnitX(), anterior = Eigen::Vector3d::UnitY();

@@ -79,7 +79,9 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
   const Eigen::Matrix3d hip_to_lps = model.hip_to_patient.topLeftCorner<3, 3>();
   const Eigen::Vector3d c_lps = model.hip_to_patient.block<3, 1>(0, 3);
   const Eigen::Vector3d x0 = g.to_index(hip_to_lps * model.head_center_mm + c_lps);
-  const double r_lo = 0.9 * head_radius_, r_hi = head_radius_ + max_gap_ + 3.0;
+  // From inside the depths covers_head() accepts to beyond them.
+  const double r_lo = std::min(0.9 * head_radius_, head_radius_ - coverage_overlap_tolerance_mm - 0.5),
+               r_hi = head_radius_ + max_gap_ + 3.0;
   const double step = 0.3 * g.spacing_mm.minCoeff();
   const int n_steps = static_cast<int>(std::ceil((r_hi - r_lo) / step)) + 1;
   const double bin = 1.0 / inv_bin_rad_;
@@ -118,7 +120,7 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
   // lies, the median fragment depth over the covering range.
   std::vector<float> articular;
   for (float r : fragment_)
-    if (r > head_radius_ - 1.0 && r <= head_radius_ + max_gap_) articular.push_back(r);
+    if (covers_head(r, head_radius_, max_gap_)) articular.push_back(r);
   if (articular.empty()) {
     r_shell_ = head_radius_ + 0.5 * max_gap_;
   } else {
@@ -230,8 +232,7 @@ Coverage PoseCoverage::at(const Pose& pose) const {
 // measure_coverage (coverage.cpp) step for step, over the inlined depth.
 Coverage PoseCoverage::label_coverage(const Pose& pose) const {
   const Moved m = moved(pose);
-  const double r_min = head_radius_ - 1.0, r_max = head_radius_ + max_gap_;
-  auto test = [&](double r) { return (r > r_min && r <= r_max) ? r : -1.0; };
+  auto test = [&](double r) { return covers_head(r, head_radius_, max_gap_) ? r : -1.0; };
   auto covered = [&](const Eigen::Vector3d& d) {
     return test(depth(m, d, fixed_[static_cast<std::size_t>(bin_of(d.x(), d.y(), d.z()))]));
   };

@@ -1,4 +1,6 @@
 // Boxes of the CT grid and their LPS frames.
+#include <cmath>
+
 #include "segmentation/segmentation_detail.hpp"
 
 #if defined(__linux__)
@@ -25,6 +27,26 @@ Frame Frame::of(const VolumeGeometry& geometry, const Grid& grid) {
                                              static_cast<double>(grid.lo[1]),
                                              static_cast<double>(grid.lo[2])));
   return f;
+}
+
+double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps) {
+  const VolumeGeometry& g = ct.geometry;
+  const Eigen::Vector3d x = g.to_index(lps);
+  const double f[3] = {std::floor(x.x()), std::floor(x.y()), std::floor(x.z())};
+  double acc = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    std::int64_t at[3];
+    double w = 1;
+    for (int a = 0; a < 3; ++a) {
+      const int up = (corner >> a) & 1;
+      at[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(f[a]) + up, 0,
+                                       g.dims[static_cast<std::size_t>(a)] - 1);
+      const double t = x[a] - f[a];
+      w *= up ? t : 1 - t;
+    }
+    acc += w * ct.at(at[0], at[1], at[2]);
+  }
+  return acc;
 }
 
 Faces Context::exterior_faces(const Grid& grid) const {

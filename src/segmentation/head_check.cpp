@@ -181,6 +181,9 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
     for (std::size_t i = 0; i < pts.size(); i += stride) pts[m++] = pts[i];
     pts.resize(m);
   }
+  // A surface voxel's centre lies up to a voxel inside the surface along the coarsest axis, an
+  // rms of up to voxel / sqrt(3) from that alone: the rms limit (0.8 voxel) leaves room for it
+  // and for a labelling that is good to about a millimetre.
   const double voxel = ctx.spacing.maxCoeff();
   const Sphere s = robust_fit(pts, std::max(2.0, 2.0 * voxel));
   out.center = s.c;
@@ -188,7 +191,7 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
   out.rms_mm = s.rms;
   const double inlier_fraction = static_cast<double>(s.inliers) / static_cast<double>(pts.size());
   if (s.inliers < 30 || !(s.r >= 10 && s.r <= 40) || inlier_fraction < 0.5 ||
-      s.rms > std::max(1.5, 0.6 * voxel)) {
+      s.rms > std::max(1.5, 0.8 * voxel)) {
     out.why = fmt::format(
         "the femoral surface facing the pelvis is not a femoral head (sphere fit: radius {:.1f} "
         "mm, rms {:.2f} mm, {:.0f} % of {} points)",

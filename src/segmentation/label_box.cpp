@@ -2,6 +2,8 @@
 // component the threshold joins them into; each candidate is accepted only with a femoral head
 // (head_check.cpp).
 #include <fmt/format.h>
+
+#include <numbers>
 #include <spdlog/spdlog.h>
 
 #include "segmentation/segmentation_detail.hpp"
@@ -12,6 +14,12 @@ namespace {
 
 constexpr std::uint8_t pelvis = label_pelvis, femur = label_femur;
 constexpr double lowest_tolerance_mm = 25;  // femur candidates reach this close to the lowest bone
+// A cut across a real joint runs mostly through its joint space (below the threshold, or a dark
+// plate where a thick slice fuses the bones): seen at 55-100 % on real and synthetic hips, at
+// 15-35 % for spheres placed in bone that holds no joint. Or it only severs bone bridges across
+// an open joint space (osteophytes, noise): little area however little of it is open.
+constexpr double min_open_fraction = 0.5;
+constexpr double max_closed_share = 0.1;  // of the head's hemisphere, for bridges
 
 // Labels only bone, plus each label's own cavities (not those the two enclose together, such as
 // a joint space closed off at the rim).
@@ -28,6 +36,52 @@ void finish_labels(const Context& ctx, const Grid& grid, const std::vector<std::
     for (std::size_t v = 0; v < own.size(); ++v)
       if (own[v] && labels[v] == 0) labels[v] = label;
   }
+}
+
+// The femoral head is a ball of bone even where an osteopenic head's trabecular bone falls
+// below the threshold and its perforated subchondral shell leaves those voids open to the
+// joint space (so no cavity filling reaches them): the unlabelled voxels within 1 mm inside
+// the head's sphere become femur.
+void fill_head(const Context& ctx, const Grid& grid, const SphereCandidate& head,
+               std::vector<std::uint8_t>& labels) {
+  const Frame frame = ctx.frame(grid);
+  const double r2 = (head.radius_mm - 1.0) * (head.radius_mm - 1.0);
+  for (std::int64_t k = 0; k < grid.n[2]; ++k)
+    for (std::int64_t j = 0; j < grid.n[1]; ++j)
+      for (std::int64_t i = 0; i < grid.n[0]; ++i) {
+        const std::size_t v = grid.index(i, j, k);
+        if (labels[v] != 0) continue;
+        const Eigen::Vector3d p =
+            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
+        if ((p - head.center).squaredNorm() < r2) labels[v] = femur;
+      }
+}
+
+// The LPS x sign of the patient's lateral side, from the femur itself where it is decisive: its
+// shaft (the component's lowest 15 mm) lies lateral of the bone above it; else the side asked.
+double lateral_sign(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& component,
+                    const ComponentStats& stats) {
+  const Frame frame = ctx.frame(grid);
+  double low_x = 0, rest_x = 0;
+  std::int64_t low = 0, rest = 0;
+  for (std::int64_t k = 0; k < grid.n[2]; ++k)
+    for (std::int64_t j = 0; j < grid.n[1]; ++j)
+      for (std::int64_t i = 0; i < grid.n[0]; ++i) {
+        if (!component[grid.index(i, j, k)]) continue;
+        const Eigen::Vector3d p =
+            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
+        if (p.z() <= stats.min_z + 15.0) {
+          low_x += p.x();
+          ++low;
+        } else {
+          rest_x += p.x();
+          ++rest;
+        }
+      }
+  const double fallback = ctx.side == Side::right ? -1.0 : 1.0;
+  if (low == 0 || rest == 0) return fallback;
+  const double dx = low_x / static_cast<double>(low) - rest_x / static_cast<double>(rest);
+  return std::abs(dx) >= 8.0 ? (dx > 0 ? 1.0 : -1.0) : fallback;
 }
 
 }  // namespace
@@ -91,37 +145,80 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
     }
   }
   labels = {};
-  // 2. The threshold joins them: split a femur candidate's component.
+  // 2. The threshold joins them: cut a femur candidate's component across the joint space.
   for (std::size_t t = 0; t < std::min<std::size_t>(femurs.size(), 2); ++t) {
     const std::size_t f = femurs[t];
     std::vector<std::uint8_t> value(comps.count, 0);
     value[f] = 1;
     const Grid sub = grid.sub(stats[f].first, stats[f].last, {1, 1, 1});
-    std::vector<std::uint8_t> component;
+    std::vector<std::uint8_t> component, filled;
     assign_buffer(component, sub.count());
     paint_runs(runs, comps, value, grid, component, ctx.threads, &sub);
-    const auto validate = [&](const Grid& g, std::vector<std::uint8_t>& split) {
-      finish_labels(ctx, g, component, split);
-      at.head = check_femoral_head(ctx, g, split);
-      spdlog::debug("segmentation: split of a {}-voxel component: {}", stats[f].voxels,
-                    at.head.ok ? at.head.summary : at.head.why);
-      if (!at.head.ok) at.why = at.head.why;
-      return at.head.ok;
-    };
-    SplitOutcome split = split_joined(ctx, sub, component, validate);
-    if (!split.accepted && split.erosion_steps > 0)
-      at.why = fmt::format(
-          "no threshold up to {:g} HU and no erosion split the {}-voxel component into a femur "
-          "with a rounded head and a pelvis reaching higher{}{}",
-          split.highest_threshold_hu, stats[f].voxels,
-          at.why.empty() ? "" : "; last try: ", at.why);
-    if (split.accepted) {
-      at.ok = true;
-      at.grid = sub;
-      at.labels = std::move(split.labels);
-      at.by_erosion = true;
-      at.erosion_steps = split.erosion_steps;
-      return at;
+    filled = component;
+    fill_cavities(filled, sub, ctx.exterior_faces(sub), 1, ctx.threads);
+    const double lateral_x = lateral_sign(ctx, sub, component, stats[f]);
+    const auto heads = find_head_candidates(ctx, sub, filled, 4);
+    if (heads.empty())
+      at.why = fmt::format("no sphere of femoral-head size ({:g}-{:g} mm) in the {}-voxel component",
+                           head_radius_min_mm, head_radius_max_mm, stats[f].voxels);
+    for (const SphereCandidate& candidate : heads) {
+      // The Hough sphere is good to a couple of millimetres; the head fitted to the femur the
+      // cut gives is better, so the cut is repeated around it until the two agree.
+      SphereCandidate head = candidate;
+      for (int round = 0; round < 3; ++round) {
+        JointCut cut = cut_across_joint(ctx, sub, component, filled, head, lateral_x);
+        if (!cut.ok) {
+          at.why = cut.why;
+          break;
+        }
+        grow_labels(ctx, sub, filled, cut.labels);
+        finish_labels(ctx, sub, component, cut.labels);
+        fill_head(ctx, sub, head, cut.labels);
+        at.head = check_femoral_head(ctx, sub, cut.labels);
+        spdlog::debug("segmentation: cut {} of a {}-voxel component around r {:.1f} mm at ({:.1f}, "
+                      "{:.1f}, {:.1f}): {}",
+                      round + 1, stats[f].voxels, head.radius_mm, head.center.x(), head.center.y(),
+                      head.center.z(), at.head.ok ? at.head.summary : at.head.why);
+        if (!at.head.ok) {
+          at.why = fmt::format("the cut across the joint of the sphere at ({:.0f}, {:.0f}, {:.0f}) "
+                               "mm, radius {:.1f} mm, gave no femoral head: {}",
+                               head.center.x(), head.center.y(), head.center.z(),
+                               head.radius_mm, at.head.why);
+          break;
+        }
+        const double moved_mm = (at.head.center - head.center).norm(),
+                     grew_mm = std::abs(at.head.radius_mm - head.radius_mm);
+        const double closed_mm2 = (1.0 - cut.open_fraction) * cut.cut_area_mm2,
+                     hemisphere_mm2 = 2.0 * std::numbers::pi * head.radius_mm * head.radius_mm;
+        if (moved_mm <= 1.0 && grew_mm <= 1.0 && cut.open_fraction < min_open_fraction &&
+            closed_mm2 > max_closed_share * hemisphere_mm2) {
+          at.why = fmt::format("the cut around the sphere at ({:.0f}, {:.0f}, {:.0f}) mm, radius "
+                               "{:.1f} mm, runs through bone: {:.0f} mm^2 of it ({:.0f} %) show no "
+                               "joint space, expected a joint space over at least {:.0f} % of the "
+                               "cut or bone bridges of under {:.0f} % of the head's hemisphere",
+                               head.center.x(), head.center.y(), head.center.z(), head.radius_mm,
+                               closed_mm2, 100 * (1.0 - cut.open_fraction), 100 * min_open_fraction,
+                               100 * max_closed_share);
+          break;
+        }
+        if (moved_mm <= 1.0 && grew_mm <= 1.0) {
+          at.ok = true;
+          at.grid = sub;
+          at.labels = std::move(cut.labels);
+          at.method = "graph_cut";
+          at.cut_r_out_mm = cut.r_out_mm;
+          return at;
+        }
+        if (moved_mm > 8.0 || grew_mm > 4.0) {
+          at.why = fmt::format("the femur's rounded surface (radius {:.1f} mm) is not the sphere "
+                               "the cut was placed around (radius {:.1f} mm, {:.1f} mm away)",
+                               at.head.radius_mm, head.radius_mm, moved_mm);
+          break;
+        }
+        head.center = at.head.center;
+        head.radius_mm = at.head.radius_mm;
+        at.why = "the cut and the femoral head fitted to it did not settle";
+      }
     }
   }
   if (at.why.empty()) at.why = "no split into a femur and a pelvis";

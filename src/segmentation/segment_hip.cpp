@@ -105,6 +105,7 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
   Context ctx;
   ctx.ct = &ct;
   ctx.threads = sweep::resolve_threads(options.threads);
+  ctx.side = options.side;
   ctx.cc_axis = craniocaudal_axis(ct.geometry.direction);
   ctx.threshold_hu = options.bone_threshold_hu;
   ctx.spacing = ct.geometry.spacing_mm;
@@ -175,8 +176,8 @@ LabelVolume segment_hip(const HuVolume& ct, const SegmentationOptions& options,
   if (report) {
     report->bone_voxels = scan.bone_voxels;
     report->components = static_cast<int>(result.sizes.size());
-    report->separated_by_erosion = result.by_erosion;
-    report->erosion_steps = result.erosion_steps;
+    report->split_method = result.method;
+    report->cut_r_out_mm = result.cut_r_out_mm;
     report->pelvis_voxels = std::count(result.labels.begin(), result.labels.end(), label_pelvis);
     report->femur_voxels = std::count(result.labels.begin(), result.labels.end(), label_femur);
   }

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "coxa/joint_model.hpp"
 #include "coxa/volume.hpp"
 #include "sweep/parallel_for.hpp"
 
@@ -45,6 +46,9 @@ struct Frame {
   }
 };
 
+// Trilinear HU of the CT at an LPS point (clamped to the border voxels outside the volume).
+double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps);
+
 // Which box faces count as the outside when filling cavities: [axis][0 = low, 1 = high].
 using Faces = std::array<std::array<bool, 2>, 3>;
 
@@ -52,6 +56,7 @@ using Faces = std::array<std::array<bool, 2>, 3>;
 struct Context {
   const HuVolume* ct = nullptr;
   int threads = 1;
+  Side side = Side::right;  // the hip asked for (its lateral side is -x for right, +x for left)
   int cc_axis = 2;  // index axis closest to LPS z (cranio-caudal)
   double threshold_hu = 200.0;
   Eigen::Vector3d spacing{1, 1, 1};
@@ -129,11 +134,6 @@ std::vector<float> squared_distance_to_background(const std::vector<std::uint8_t
                                                   const Grid& grid, const Eigen::Vector3d& spacing,
                                                   int threads);
 
-// Erodes the mask (0/1) by one voxel in place: the 6-neighbour cross, or the 26-neighbour cube.
-// Outside the box counts as foreground. `scratch` is resized to the mask and reused.
-void erode(std::vector<std::uint8_t>& mask, const Grid& grid, bool cube, int threads,
-           std::vector<std::uint8_t>& scratch);
-
 // ---- volume scan and the side's bone box (volume_scan.cpp) ----
 
 struct VolumeScan {
@@ -187,32 +187,54 @@ struct Attempt {
   std::vector<std::uint8_t> labels;  // 0 / 1 pelvis / 2 femur on grid
   HeadCheck head;
   std::vector<std::int64_t> sizes;  // the sizeable bone components, largest first
-  bool by_erosion = false;
-  int erosion_steps = 0;
+  std::string method = "components";  // or "graph_cut": how pelvis and femur were told apart
+  double cut_r_out_mm = 0;            // graph_cut: where the pelvis seed began
 };
 // Pelvis and femur in the box's bone: two components, the femur reaching (nearly) lowest and
-// the pelvis higher, or one component split by split_joined; a candidate counts only where
-// check_femoral_head finds the femoral head.
+// the pelvis higher, or one component split across the joint by cut_across_joint; a candidate
+// counts only where check_femoral_head finds the femoral head.
 Attempt label_box(const Context& ctx, const BoneBox& box);
 
-// ---- splitting a joined pelvis-femur component (split_joined.cpp) ----
+// ---- splitting a joined pelvis-femur component ----
 
-// Accepts or rejects labels (0 / 1 pelvis / 2 femur) on `grid`; may finish them in place.
-using SplitValidator = std::function<bool(const Grid& grid, std::vector<std::uint8_t>& labels)>;
+// The femoral head radius range the search covers (adult heads are 19-30 mm).
+inline constexpr double head_radius_min_mm = 16.0;
+inline constexpr double head_radius_max_mm = 32.0;
 
-struct SplitOutcome {
-  bool accepted = false;
-  int erosion_steps = 0;
-  double highest_threshold_hu = 0;   // the highest threshold tried
-  std::vector<std::uint8_t> labels;  // the accepted labels on the component's grid
+// A femoral head candidate (head_hough.cpp).
+struct SphereCandidate {
+  Eigen::Vector3d center{0, 0, 0};  // LPS mm
+  double radius_mm = 0;
+  double score = 0;  // Hough votes at the centre
 };
-// `component` (0/1 on `grid`) is one connected bone component holding pelvis and femur. Erodes
-// it (raising the threshold, peeling voxel layers) until it falls apart into a femur part
-// reaching the inferior border and a pelvis part reaching higher, regrows both over the
-// component (grow_labels) and hands each such split to `validate` until one is accepted.
-SplitOutcome split_joined(const Context& ctx, const Grid& grid,
+// Up to `max_candidates` femoral heads in `filled` (a component with its cavities filled, 0/1
+// on `grid`), best first: centres voted for by both convex and concave bone edges of the CT in
+// and around it, lying in it, each refined by a sphere fit to its convex edges.
+std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid& grid,
+                                                  const std::vector<std::uint8_t>& filled,
+                                                  int max_candidates);
+
+// Dark-plate sheetness in [0, 1] of an isotropic image (`hu` on n voxels of spacing_mm, index
+// i + n0 (j + n1 k)): high inside a dark sheet between two bright ones, such as a joint space
+// (sheetness.cpp, ITK's Hessian).
+std::vector<float> dark_sheetness(const std::vector<float>& hu, const Index3& n, double spacing_mm,
+                                  const std::vector<double>& sigmas_mm);
+
+struct JointCut {
+  bool ok = false;
+  std::string why;                   // why not, for the error message
+  std::vector<std::uint8_t> labels;  // 0 / pelvis / femur on the grid; 0 where left to grow
+  double r_out_mm = 0;               // the pelvis seed lay beyond this distance from the centre
+  double flow = 0;                   // the cut's cost (mm^2, weighted)
+  double cut_area_mm2 = 0;           // the area of the faces between femur and pelvis
+  double open_fraction = 0;          // the share of it through a dark plate or no bone
+};
+// Labels pelvis and femur of `component` around `head` by a minimum cut across its joint
+// space (joint_cut.cpp). lateral_x: +1 or -1, the LPS x sign of the patient's lateral side.
+JointCut cut_across_joint(const Context& ctx, const Grid& grid,
                           const std::vector<std::uint8_t>& component,
-                          const SplitValidator& validate);
+                          const std::vector<std::uint8_t>& filled, const SphereCandidate& head,
+                          double lateral_x);
 
 // Grows labels (non-zero seeds) over the domain voxels, 6-neighbour steps, brightest first: a
 // marker watershed of the HU, so each voxel gets the label of the seed it is joined to by the

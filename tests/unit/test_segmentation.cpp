@@ -203,7 +203,7 @@ TEST(Segmentation, SeparateBonesAreLabelledExactly) {
   EXPECT_EQ(labels.geometry.origin_mm, hip.ct.geometry.origin_mm);
   EXPECT_EQ(mismatches(labels.data, bones_of(hip.truth)), "") << "femur (with marrow), pelvis";
   EXPECT_EQ(report.components, 2);
-  EXPECT_FALSE(report.separated_by_erosion);
+  EXPECT_EQ(report.split_method, "components");
   EXPECT_EQ(report.femur_voxels, count(hip.truth, t_femur));
   EXPECT_EQ(report.pelvis_voxels, count(hip.truth, t_pelvis));
   EXPECT_EQ(report.bone_voxels, count(hip.truth, t_femur) + count(hip.truth, t_pelvis) -
@@ -231,21 +231,19 @@ TEST(Segmentation, ThinBridgesAcrossTheJointSpaceAreCut) {
   const Hip hip = make_hip(spec);
   SegmentationReport report;
   const LabelVolume labels = segment_hip(hip.ct, options(), &report);
-  EXPECT_TRUE(report.separated_by_erosion);
-  EXPECT_GE(report.erosion_steps, 1);
+  EXPECT_EQ(report.split_method, "graph_cut");
   EXPECT_EQ(report.components, 1);
   expect_labels_follow_truth(labels, hip, 2);
 }
 
-TEST(Segmentation, ThickBridgesNeedADeeperErosion) {
+TEST(Segmentation, ThickBridgesAreCutToo) {
   HipSpec spec;
   spec.bridges = true;
   spec.bridge_width = 3;
   const Hip hip = make_hip(spec);
   SegmentationReport report;
   const LabelVolume labels = segment_hip(hip.ct, options(), &report);
-  EXPECT_TRUE(report.separated_by_erosion);
-  EXPECT_GE(report.erosion_steps, 2);
+  EXPECT_EQ(report.split_method, "graph_cut");
   expect_labels_follow_truth(labels, hip, 3);
 }
 
@@ -256,7 +254,7 @@ TEST(Segmentation, FusedJointSpaceIsSplitAtItsValley) {
   const Hip hip = make_hip(spec);
   SegmentationReport report;
   const LabelVolume labels = segment_hip(hip.ct, options(), &report);
-  EXPECT_TRUE(report.separated_by_erosion);
+  EXPECT_EQ(report.split_method, "graph_cut");
   expect_labels_follow_truth(labels, hip, 2);
 }
 
@@ -427,7 +425,7 @@ void expect_head_is_femur(const PhantomSpec& spec, bool expect_erosion) {
   EXPECT_GT(report.pelvis_voxels, 0);
   EXPECT_GT(report.femur_voxels, 0);
   if (expect_erosion) {
-    EXPECT_TRUE(report.separated_by_erosion);
+    EXPECT_EQ(report.split_method, "graph_cut");
   }
 }
 
