@@ -6,6 +6,7 @@
 #include "coxa/config.hpp"
 #include "coxa/coverage.hpp"
 #include "coxa/joint_model.hpp"
+#include "coxa/pelvic_landmarks.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {
@@ -23,7 +24,13 @@ struct CtPrepareReport {
 // (exit 3) when no spherical femoral head is found, when the field of view does not hold the
 // whole head ("the field of view does not hold the whole femoral head: ..."), or when no
 // acetabular surface faces the head within joint_surface.max_gap_mm.
+//
+// The hip frame, and so the coverage angles, are built on the anterior pelvic plane when
+// `pelvis` (find_pelvic_landmarks' outcome) holds landmarks and its femoral head on `side` lies
+// within 15 mm of the head fitted here; otherwise on the patient axes, with the reason in
+// model.frame_fallback_reason (without `pelvis`: "no pelvic landmark search was run").
 JointModel prepare_from_ct(const HuVolume& ct, const LabelVolume& labels, Side side,
-                           const JointSurfaceConfig& config, CtPrepareReport* report = nullptr);
+                           const JointSurfaceConfig& config, CtPrepareReport* report = nullptr,
+                           const PelvicLandmarkSearch* pelvis = nullptr);
 
 }  // namespace coxa

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "coxa/coverage.hpp"
+#include "coxa/pelvic_landmarks.hpp"
 
 namespace coxa {
 
@@ -47,7 +48,11 @@ struct JointModel {
   Side side = Side::right;
   // 4x4 homogeneous map from hip-frame mm to patient LPS mm (det -1 for a mirrored left hip).
   Eigen::Matrix4d hip_to_patient = Eigen::Matrix4d::Identity();
-  std::string frame_source = "patient_axes";  // how the hip frame was built
+  // How the hip frame was built: "anterior_pelvic_plane" (from pelvic_landmarks) or
+  // "patient_axes" (then frame_fallback_reason says why the plane was not used).
+  std::string frame_source = "patient_axes";
+  std::optional<PelvicLandmarks> pelvic_landmarks;  // LPS mm, when the frame is built on them
+  std::string frame_fallback_reason;
   std::string source_description;  // e.g. "meshes: a.stl + sphere", never patient identity
   // From a CT only: the sphere fitted to the acetabular (lunate) surface — the centre of the
   // seed's spherical cut — in the hip frame, and the coverage of the head.

@@ -22,7 +22,10 @@ void write_provenance(h5::File& file, const FileProvenance& provenance);
 
 // Writes /model: joint_surface/{vertices (n,3) mm, triangles (m,3), normals (m,3), area_mm2,
 // thickness_mm}, head_center_mm (3), head_radius_mm, pelvis_reference_mm (3), side (string),
-// hip_frame (4,4) = hip_to_patient, attributes frame_source and source.
+// hip_frame (4,4) = hip_to_patient, attributes frame_source, frame_fallback_reason (when the
+// frame fell back to the patient axes) and source, and pelvic_landmarks/{asis_right_mm,
+// asis_left_mm, pubic_right_mm, pubic_left_mm} (3 each, LPS mm) when the frame is built on
+// the anterior pelvic plane.
 void write_model(h5::File& file, const JointModel& model);
 
 // Reads /model back; InputError (exit 3) naming the file and what is missing or wrong, and

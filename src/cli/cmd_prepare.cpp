@@ -90,7 +90,8 @@ int run_prepare_mesh(const PrepareOptions& o, const GlobalOptions& g) {
       .num("thickness_min_mm", report.thickness_min_mm)
       .num("thickness_max_mm", report.thickness_max_mm)
       .str("side", to_string(model.side))
-      .str("frame_source", model.frame_source);
+      .str("frame_source", model.frame_source)
+      .str("frame_fallback_reason", model.frame_fallback_reason);
   print_json(g, j.text());
   spdlog::info("wrote {}", o.out);
   return 0;

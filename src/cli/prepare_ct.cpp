@@ -1,12 +1,15 @@
 #include "cli/prepare_ct.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
 
 #include "cli/json_writer.hpp"
+#include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
+#include "coxa/find_pelvic_landmarks.hpp"
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
 #include "coxa/segmentation.hpp"
@@ -16,6 +19,37 @@ namespace coxa::cli {
 namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::vector<double> xyz(const Eigen::Vector3d& p) { return {p.x(), p.y(), p.z()}; }
+
+// What the hip frame was built on, for the log.
+std::string describe_frame(const JointModel& model) {
+  if (!model.pelvic_landmarks)
+    return fmt::format("hip frame from the patient axes: {}", model.frame_fallback_reason);
+  const PelvicLandmarks& l = *model.pelvic_landmarks;
+  const AppOrientation o = app_orientation(l);
+  auto at = [](const Eigen::Vector3d& p) {
+    return fmt::format("({:.1f}, {:.1f}, {:.1f})", p.x(), p.y(), p.z());
+  };
+  return fmt::format("hip frame from the anterior pelvic plane: ASIS right {} left {}, pubic "
+                     "right {} left {} (LPS mm); inter-ASIS {:.0f} mm, tilt {:.1f} deg, rotation "
+                     "{:.1f} deg to the scanner's coronal plane",
+                     at(l.asis_right_mm), at(l.asis_left_mm), at(l.pubic_right_mm),
+                     at(l.pubic_left_mm), inter_asis_distance_mm(l), o.tilt_deg, o.rotation_deg);
+}
+
+JsonObject landmarks_json(const PelvicLandmarks& l) {
+  const AppOrientation o = app_orientation(l);
+  JsonObject j;
+  j.array("asis_right_mm", xyz(l.asis_right_mm))
+      .array("asis_left_mm", xyz(l.asis_left_mm))
+      .array("pubic_right_mm", xyz(l.pubic_right_mm))
+      .array("pubic_left_mm", xyz(l.pubic_left_mm))
+      .num("inter_asis_mm", inter_asis_distance_mm(l))
+      .num("tilt_deg", o.tilt_deg)
+      .num("rotation_deg", o.rotation_deg);
+  return j;
 }
 }  // namespace
 
@@ -43,9 +77,18 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                seg_report.pelvis_voxels, seg_report.femur_voxels,
                seg_report.separated_by_erosion ? ", split across the joint space" : "", t_seg);
 
+  const auto t_app = std::chrono::steady_clock::now();
+  PelvicLandmarkOptions app_options;
+  app_options.bone_threshold_hu = config.segmentation.bone_threshold_hu;
+  app_options.threads = g.threads;
+  const PelvicLandmarkSearch pelvis = find_pelvic_landmarks(ct.hu, app_options);
+  spdlog::info("anterior pelvic plane's landmarks {} ({:.2f} s)",
+               pelvis.landmarks ? "found" : "not found", seconds_since(t_app));
+
   CtPrepareReport report;
   const auto t2 = std::chrono::steady_clock::now();
-  JointModel model = prepare_from_ct(ct.hu, labels, seg_options.side, config.joint_surface, &report);
+  JointModel model = prepare_from_ct(ct.hu, labels, seg_options.side, config.joint_surface, &report,
+                                     &pelvis);
   model.source_description = ct.metadata.format + " CT";  // never names or IDs
   const double t_geom = seconds_since(t2);
   const Coverage& cov = *model.coverage;
@@ -55,8 +98,7 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                model.head_radius_mm, report.head_fit_rms_mm, report.springs,
                report.thickness_median_mm, cov.lce_deg, cov.ace_deg, cov.acetabular_index_deg,
                cov.head_coverage_pct, t_geom);
-  spdlog::info("hip frame from the {} (the anterior pelvic plane needs landmarks outside a hip "
-               "CT's usual field of view)", model.frame_source == "patient_axes" ? "patient axes" : model.frame_source);
+  spdlog::info("{}", describe_frame(model));
 
   h5::AtomicPath target(req.out);
   {
@@ -84,8 +126,12 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
       .integer("springs", static_cast<long long>(report.springs))
       .num("thickness_median_mm", report.thickness_median_mm)
       .str("side", to_string(model.side))
-      .str("frame_source", model.frame_source)
-      .num("seconds", seconds_since(t0));
+      .str("frame_source", model.frame_source);
+  if (model.pelvic_landmarks)
+    j.object("pelvic_landmarks", landmarks_json(*model.pelvic_landmarks)).null("frame_fallback_reason");
+  else
+    j.null("pelvic_landmarks").str("frame_fallback_reason", model.frame_fallback_reason);
+  j.num("seconds", seconds_since(t0));
   print_json(g, j.text());
   spdlog::info("wrote {} ({:.2f} s in all)", req.out, seconds_since(t0));
   return 0;

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/error.hpp"
 #include "coxa/geometry.hpp"
@@ -73,6 +74,37 @@ double refine_rim_deg(const geometry::CtProbe& probe, const Eigen::Vector3d& c,
   return coarse_deg;
 }
 
+// The hip frame: on the anterior pelvic plane when the landmark search found it and its femoral
+// head on the analysed side is the head fitted here (the search anchors on its own sphere
+// votes; a disagreement means it anchored on something else), else on the patient axes.
+void set_hip_frame(JointModel& model, const Eigen::Vector3d& head_lps, Side side,
+                   const PelvicLandmarkSearch* pelvis) {
+  constexpr double head_agreement_mm = 15;
+  std::string why = "no pelvic landmark search was run";
+  if (pelvis && !pelvis->landmarks) why = pelvis->reason;
+  if (pelvis && pelvis->landmarks) {
+    const std::optional<Eigen::Vector3d>& anchor =
+        side == Side::right ? pelvis->head_right_mm : pelvis->head_left_mm;
+    const double apart = anchor ? (*anchor - head_lps).norm() : -1;
+    if (anchor && apart <= head_agreement_mm) {
+      model.hip_to_patient =
+          hip_frame_from_anterior_pelvic_plane(head_lps, side, *pelvis->landmarks);
+      model.frame_source = "anterior_pelvic_plane";
+      model.pelvic_landmarks = pelvis->landmarks;
+      model.frame_fallback_reason.clear();
+      return;
+    }
+    why = anchor ? fmt::format("the {} femoral head the landmark search anchored on lies {:.0f} mm "
+                               "from the head fitted to the segmentation",
+                               to_string(side), apart)
+                 : "the landmark search found no femoral head on the analysed side";
+  }
+  model.hip_to_patient = hip_frame_from_patient_axes(head_lps, side);
+  model.frame_source = "patient_axes";
+  model.pelvic_landmarks.reset();
+  model.frame_fallback_reason = why;
+}
+
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
   return v[v.size() / 2];
@@ -81,7 +113,8 @@ double median(std::vector<double> v) {
 }  // namespace
 
 JointModel prepare_from_ct(const HuVolume& ct, const LabelVolume& labels, Side side,
-                           const JointSurfaceConfig& config, CtPrepareReport* report_out) {
+                           const JointSurfaceConfig& config, CtPrepareReport* report_out,
+                           const PelvicLandmarkSearch* pelvis) {
   CtPrepareReport report;
   const geometry::CtProbe probe(ct, labels);
   auto t0 = Clock::now();
@@ -94,10 +127,7 @@ JointModel prepare_from_ct(const HuVolume& ct, const LabelVolume& labels, Side s
 
   JointModel model;
   model.side = side;
-  model.hip_to_patient = hip_frame_from_patient_axes(c, side);
-  // The anterior pelvic plane needs both ASIS and the pubic tubercles, which a hip CT's field
-  // of view rarely holds; the frame is built from the patient axes (stated in the model).
-  model.frame_source = "patient_axes";
+  set_hip_frame(model, c, side, pelvis);
   model.head_center_mm = Eigen::Vector3d::Zero();
   model.head_radius_mm = r_head;
   model.pelvis_reference_mm = Eigen::Vector3d::Zero();

@@ -100,6 +100,7 @@ JointModel prepare_from_meshes(const MeshPrepareInput& input, const JointSurface
   model.side = input.side;
   model.hip_to_patient = hip_frame_from_patient_axes(center, input.side);
   model.frame_source = "patient_axes";
+  model.frame_fallback_reason = "surface meshes carry no pelvic landmarks";
   model.source_description = input.description;
   model.head_center_mm = Eigen::Vector3d::Zero();
   model.head_radius_mm = radius;

@@ -149,6 +149,16 @@ void write_model(h5::File& file, const JointModel& model) {
     for (int j = 0; j < 4; ++j) frame[4 * i + j] = model.hip_to_patient(i, j);
   file.write("/model/hip_frame", frame, {4, 4}, "mm");
   file.set_attr("/model", "frame_source", model.frame_source);
+  if (!model.frame_fallback_reason.empty())
+    file.set_attr("/model", "frame_fallback_reason", model.frame_fallback_reason);
+  if (model.pelvic_landmarks) {
+    const PelvicLandmarks& l = *model.pelvic_landmarks;
+    const std::string lm = "/model/pelvic_landmarks/";
+    file.write(lm + "asis_right_mm", to_vector(l.asis_right_mm), {3}, "mm");
+    file.write(lm + "asis_left_mm", to_vector(l.asis_left_mm), {3}, "mm");
+    file.write(lm + "pubic_right_mm", to_vector(l.pubic_right_mm), {3}, "mm");
+    file.write(lm + "pubic_left_mm", to_vector(l.pubic_left_mm), {3}, "mm");
+  }
   file.set_attr("/model", "source", model.source_description);
   if (model.acetabulum_center_mm) {
     file.write("/model/acetabulum_center_mm", to_vector(*model.acetabulum_center_mm), {3}, "mm");
@@ -189,9 +199,20 @@ JointModel read_model(const h5::File& file) {
                      "dataset '/model/hip_frame' is not a finite homogeneous "
                      "transform; expected a last row of 0 0 0 1");
 
-  // Both attributes are descriptive; a hand-made model may leave them out.
+  // The attributes are descriptive; a hand-made model (or one written before the anterior
+  // pelvic plane) may leave them and the landmarks out.
   if (auto v = file.attr_string("/model", "frame_source")) model.frame_source = *v;
+  if (auto v = file.attr_string("/model", "frame_fallback_reason")) model.frame_fallback_reason = *v;
   if (auto v = file.attr_string("/model", "source")) model.source_description = *v;
+  if (file.exists("/model/pelvic_landmarks")) {
+    const std::string lm = "/model/pelvic_landmarks/";
+    PelvicLandmarks l;
+    l.asis_right_mm = read_vec3(file, lm + "asis_right_mm");
+    l.asis_left_mm = read_vec3(file, lm + "asis_left_mm");
+    l.pubic_right_mm = read_vec3(file, lm + "pubic_right_mm");
+    l.pubic_left_mm = read_vec3(file, lm + "pubic_left_mm");
+    model.pelvic_landmarks = l;
+  }
   if (file.exists("/model/acetabulum_center_mm")) {
     model.acetabulum_center_mm = read_vec3(file, "/model/acetabulum_center_mm");
     model.acetabulum_radius_mm = file.read_scalar_f64("/model/acetabulum_radius_mm");
