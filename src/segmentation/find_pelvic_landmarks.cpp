@@ -42,12 +42,13 @@ std::string mm(const Eigen::Vector3d& p) {
   return fmt::format("({:.1f}, {:.1f}, {:.1f})", p.x(), p.y(), p.z());
 }
 
+// The field of view's extent along the patient's left-right axis (voxel faces, not centres).
 double lps_width_mm(const VolumeGeometry& g) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int c = 0; c < 8; ++c) {
-    const Eigen::Vector3d ijk((c & 1) ? static_cast<double>(g.dims[0] - 1) : 0.0,
-                              (c & 2) ? static_cast<double>(g.dims[1] - 1) : 0.0,
-                              (c & 4) ? static_cast<double>(g.dims[2] - 1) : 0.0);
+    const Eigen::Vector3d ijk((c & 1) ? static_cast<double>(g.dims[0]) - 0.5 : -0.5,
+                              (c & 2) ? static_cast<double>(g.dims[1]) - 0.5 : -0.5,
+                              (c & 4) ? static_cast<double>(g.dims[2]) - 0.5 : -0.5);
     const double x = g.to_lps(ijk).x();
     lo = std::min(lo, x);
     hi = std::max(hi, x);
