@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 
+#include "coxa/units.hpp"
 #include "segmentation/pelvic_landmarks_detail.hpp"
 
 namespace coxa::seg {
@@ -191,7 +192,7 @@ std::vector<SphereVotePeak> sphere_vote_peaks(const Context& ctx,
 }
 
 double acetabular_roof_fraction(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& c) {
-  const double cos_cone = std::cos(roof_cone_deg * 3.14159265358979323846 / 180.0);
+  const double cos_cone = std::cos(deg_to_rad(roof_cone_deg));
   int in_cone = 0, covered = 0;
   for (int i = 0; i < roof_directions; ++i) {
     // Fibonacci sphere: near-uniform directions.

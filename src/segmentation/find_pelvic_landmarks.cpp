@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 
+#include "coxa/units.hpp"
 #include "segmentation/pelvic_landmarks_detail.hpp"
 #include "sweep/parallel_for.hpp"
 
@@ -110,7 +111,7 @@ std::vector<std::uint8_t> pelvic_components(const BoneComponents& bone, const Vo
                                             const FemoralHeadPair& heads) {
   std::vector<double> roof_mm3(bone.labels.count, 0.0);
   const double voxel_mm3 = g.spacing_mm.prod();
-  const double cos_cone = std::cos(roof_cone_deg * 3.14159265358979323846 / 180.0);
+  const double cos_cone = std::cos(deg_to_rad(roof_cone_deg));
   const Eigen::Vector3d up = frame.axes.col(2);
   for (const Eigen::Vector3d& c : {heads.right_mm, heads.left_mm}) {
     Index3 lo{}, hi{};
