@@ -32,6 +32,11 @@ constexpr double peak_separation_mm = 15;  // one object's votes straddle severa
 constexpr double roof_from_mm = 32, roof_to_mm = 50, roof_cone_deg = 45;
 constexpr int roof_directions = 400;  // on the whole sphere; about 60 fall in the cone
 
+// A femoral head is a ball of dense cancellous bone: most of the ball of 15 mm about its centre
+// is at or above the bone threshold. Peaks amid the iliac wing, in the spinal canal or in a
+// vertebral body's sparser bone have far less.
+constexpr double inner_radius_mm = 15, inner_step_mm = 1.5;
+
 // Votes on a grid of bins aligned with LPS, covering the volume's LPS bounding box.
 struct Accumulator {
   Eigen::Vector3d lo{0, 0, 0};
@@ -209,17 +214,35 @@ double acetabular_roof_fraction(const HuVolume& ct, double threshold_hu, const E
   return in_cone > 0 ? static_cast<double>(covered) / in_cone : 0.0;
 }
 
+double bone_fraction_within(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& c) {
+  int inside = 0, bone = 0;
+  const int n = static_cast<int>(inner_radius_mm / inner_step_mm);
+  for (int a = -n; a <= n; ++a)
+    for (int b = -n; b <= n; ++b)
+      for (int e = -n; e <= n; ++e) {
+        const Eigen::Vector3d d = inner_step_mm * Eigen::Vector3d(a, b, e);
+        if (d.norm() > inner_radius_mm) continue;
+        ++inside;
+        bone += sample_hu(ct, ct.geometry.to_index(c + d)) >= threshold_hu;
+      }
+  return static_cast<double>(bone) / inside;
+}
+
 FemoralHeadPair pick_femoral_head_pair(const HuVolume& ct, double threshold_hu,
                                        const std::vector<SphereVotePeak>& peaks) {
-  // Adult hip centres lie 150-215 mm apart (the greater trochanters 250-330 mm); the pelvis may
-  // be turned in the scanner, but its hips stay mostly across the left-right axis.
-  constexpr double min_apart_mm = 140, max_apart_mm = 230, min_across = 0.85;
+  // Adult hip centres lie 150-215 mm apart (the greater trochanters 250-330 mm). The pelvis may
+  // be turned in the scanner, but a supine patient's hips stay about level (oblique by up to
+  // about 11 deg: rise / apart <= 0.2) and turned by up to about 27 deg (depth / apart <= 0.45).
+  constexpr double min_apart_mm = 140, max_apart_mm = 230, max_rise = 0.2, max_depth = 0.45;
   constexpr double min_roof = 0.35;           // a normal hip covers about 0.7-0.8 of the cone
   constexpr double min_strength_ratio = 0.3;  // the weaker head against the stronger
   std::vector<double> score(peaks.size());
   for (std::size_t p = 0; p < peaks.size(); ++p) {
-    const double roof = acetabular_roof_fraction(ct, threshold_hu, peaks[p].center_mm);
-    score[p] = roof >= min_roof ? peaks[p].votes * roof : 0.0;
+    const Eigen::Vector3d& c = peaks[p].center_mm;
+    const double roof = acetabular_roof_fraction(ct, threshold_hu, c);
+    // The bone share inside falls as the threshold rises, for heads and the rest alike: a
+    // weight that ranks the peaks, not a floor.
+    score[p] = roof >= min_roof ? peaks[p].votes * roof * bone_fraction_within(ct, threshold_hu, c) : 0.0;
   }
   FemoralHeadPair best;
   double best_score = 0;
@@ -228,7 +251,7 @@ FemoralHeadPair pick_femoral_head_pair(const HuVolume& ct, double threshold_hu,
       const Eigen::Vector3d d = peaks[b].center_mm - peaks[a].center_mm;
       const double apart = d.norm();
       if (apart < min_apart_mm || apart > max_apart_mm) continue;
-      if (std::abs(d.x()) < min_across * apart) continue;
+      if (std::abs(d.z()) > max_rise * apart || std::abs(d.y()) > max_depth * apart) continue;
       const double weak = std::min(score[a], score[b]);
       if (!(weak > 0) || weak < min_strength_ratio * std::max(score[a], score[b])) continue;
       if (weak <= best_score) continue;

@@ -49,8 +49,12 @@ struct FemoralHeadPair {
 // acetabular roof over a femoral head centred there.
 double acetabular_roof_fraction(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& c);
 
+// The share of the ball of 15 mm about `c` at or above the bone threshold.
+double bone_fraction_within(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& c);
+
 // The two peaks that can be the two hips of one pelvis: each under an acetabular roof, about as
-// strong (votes times roof fraction), 140-230 mm apart, mostly across the left-right axis.
+// strong (votes times roof fraction times the bone share of the ball about the centre),
+// 140-230 mm apart, about level and across the body.
 FemoralHeadPair pick_femoral_head_pair(const HuVolume& ct, double threshold_hu,
                                        const std::vector<SphereVotePeak>& peaks);
 

@@ -1,19 +1,24 @@
 // The anterior pelvic plane's landmarks found on a CT: a synthetic pelvis under known tilts and
 // rotations, with distractor bone in front of the plane (a forearm and a hand on the abdomen,
 // contrast in the bowel, a calcified vessel, ribs joined to the spine and so to the pelvis) and
-// a couch behind; the fallbacks on one-hip volumes; the real full-pelvis CT when it is there.
+// a couch behind, also through `coxa prepare`; the fallbacks on one-hip and cut-off volumes;
+// the real full-pelvis CT when it is there, whole and cropped to what a hip CT shows.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <iostream>
 #include <random>
 
 #include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/find_pelvic_landmarks.hpp"
+#include "coxa/hdf5_file.hpp"
+#include "coxa/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/units.hpp"
 #include "test_support.hpp"
@@ -240,6 +245,32 @@ TEST(PelvicLandmarks, HipFrameTakesTheFoundPlaneAsItsCoronalPlane) {
   EXPECT_LT(angle_deg(axes.col(2), pelvis.turn * Eigen::Vector3d(0, 0, 1)), 1.0);
 }
 
+TEST(PelvicLandmarks, PrepareOnAWholePelvisBuildsTheFrameOnItsPlane) {
+  // `coxa prepare` end to end: segmentation, landmark search, the model and its --json.
+  const SyntheticPelvis pelvis = make_synthetic_pelvis(turn_deg(10, -4, 0));
+  const auto dir = test::scratch_dir("app-synthetic-prepare");
+  write_nifti(pelvis.ct, dir / "ct.nii.gz");
+  const auto model = dir / "model.h5";
+  ASSERT_EQ(test::run_coxa("prepare " + (dir / "ct.nii.gz").string() + " --side right --out " +
+                               model.string() + " --json",
+                           (dir / "stdout.txt").string()),
+            0);
+  std::ifstream in(dir / "stdout.txt");
+  const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"frame_source\": \"anterior_pelvic_plane\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"asis_right_mm\": ["), std::string::npos) << json;
+  EXPECT_NE(json.find("\"tilt_deg\": 10."), std::string::npos) << json;
+  EXPECT_NE(json.find("\"frame_fallback_reason\": null"), std::string::npos) << json;
+  const h5::File f = h5::File::open_read(model);
+  const JointModel m = read_model(f);
+  EXPECT_EQ(m.frame_source, "anterior_pelvic_plane");
+  ASSERT_TRUE(m.pelvic_landmarks.has_value());
+  EXPECT_LT((m.pelvic_landmarks->asis_left_mm - pelvis.truth().asis_left_mm).norm(), 3.0);
+  const Eigen::Matrix3d axes = m.hip_to_patient.topLeftCorner<3, 3>();
+  EXPECT_LT(angle_deg(axes.col(1), pelvis.normal()), 1.0);
+  EXPECT_LT(angle_deg(axes.col(2), pelvis.turn * Eigen::Vector3d::UnitZ()), 1.0);
+}
+
 // ---- fallbacks ----
 
 TEST(PelvicLandmarks, OneHipPhantomHasNoLandmarksAndSaysWhy) {
@@ -312,6 +343,50 @@ TEST(PelvicLandmarks, RealPelvisCtHasBothAsisAndPubicPoints) {
     // In front of the hips.
     EXPECT_LT(pubic.y(), std::min(s.head_right_mm->y(), s.head_left_mm->y()) - 20);
   }
+}
+
+// The CT cut to the voxels between the LPS corners lo_mm and hi_mm (clipped to the volume).
+HuVolume real_crop(const HuVolume& ct, const Eigen::Vector3d& lo_mm, const Eigen::Vector3d& hi_mm) {
+  const VolumeGeometry& g = ct.geometry;
+  std::array<std::int64_t, 3> lo{}, n{};
+  const Eigen::Vector3d a = g.to_index(lo_mm), b = g.to_index(hi_mm);
+  for (int ax = 0; ax < 3; ++ax) {
+    const auto u = static_cast<std::size_t>(ax);
+    lo[u] = std::clamp<std::int64_t>(std::lround(std::min(a[ax], b[ax])), 0, g.dims[u] - 1);
+    const auto hi = std::clamp<std::int64_t>(std::lround(std::max(a[ax], b[ax])), 0, g.dims[u] - 1);
+    n[u] = hi - lo[u] + 1;
+  }
+  HuVolume out;
+  out.geometry = g;
+  out.geometry.dims = n;
+  out.geometry.origin_mm = g.to_lps(Eigen::Vector3d(static_cast<double>(lo[0]), static_cast<double>(lo[1]),
+                                                    static_cast<double>(lo[2])));
+  out.data.resize(static_cast<std::size_t>(out.geometry.voxel_count()));
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) out.at(i, j, k) = ct.at(lo[0] + i, lo[1] + j, lo[2] + k);
+  return out;
+}
+
+TEST(PelvicLandmarks, RealPelvisCtCutToAHipCtFallsBack) {
+  COXA_REAL_DATA_OR_SKIP(dicom, "pelvic-reference-ct-002/dicom");
+  const CtImage ct = read_ct(dicom);
+  const PelvicLandmarkSearch whole = find_pelvic_landmarks(ct.hu);
+  ASSERT_TRUE(whole.landmarks && whole.head_right_mm) << whole.reason;
+  const Eigen::Vector3d right_hip = *whole.head_right_mm;
+  const Eigen::Vector3d big = Eigen::Vector3d::Constant(1e4);
+  // The right hip alone, as a hip CT shows it: 100 mm either side of the head centre.
+  const PelvicLandmarkSearch one_hip = find_pelvic_landmarks(
+      real_crop(ct.hu, right_hip - Eigen::Vector3d(100, 100, 100), right_hip + Eigen::Vector3d(100, 100, 100)));
+  EXPECT_FALSE(one_hip.landmarks.has_value());
+  EXPECT_NE(one_hip.reason.find("no two femoral heads"), std::string::npos) << one_hip.reason;
+  // Both hips, but cut 40 mm above them: the ASIS are out of view.
+  const PelvicLandmarkSearch low = find_pelvic_landmarks(
+      real_crop(ct.hu, -big, Eigen::Vector3d(1e4, 1e4, right_hip.z() + 40)));
+  EXPECT_FALSE(low.landmarks.has_value());
+  EXPECT_NE(low.reason.find("ASIS"), std::string::npos) << low.reason;
+  std::cout << "[ real CT, cut ] one hip: " << one_hip.reason << "; cut above the hips: " << low.reason
+            << "\n";
 }
 
 }  // namespace
