@@ -4,6 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <string>
+#include <vector>
 
 #include "cli/json_writer.hpp"
 #include "coxa/anterior_pelvic_plane.hpp"

@@ -20,12 +20,14 @@ namespace {
 
 using namespace seg;
 
-// The skeleton: components this large. Smaller ones are skin markers, calcified plaques,
-// contrast in vessels and bowel, the bones of a hand.
+// The skeleton: components this large. Smaller ones are skin markers, calcified plaques, most
+// contrast-filled vessels and bowel loops, the bones of a hand; larger loose things (a forearm,
+// a long loop of contrast) are kept out by the acetabular roof test.
 constexpr double min_component_mm3 = 20'000;
 
 // The acetabular roof over a head: bone 28-45 mm from its centre within 60 deg of superior. A
-// femoral head's own bone reaches at most its radius (under 30 mm).
+// femoral head's own bone reaches at most its radius (under 30 mm); should a large head reach
+// the shell, its femur is kept out of the regions anyway.
 constexpr double roof_inner_mm = 28, roof_outer_mm = 45, roof_cone_deg = 60;
 constexpr double min_roof_mm3 = 200;
 
