@@ -26,10 +26,10 @@ constexpr double edge_search_mm = 4.0, edge_step_mm = 0.05;
 Eigen::Vector3d edge_along(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& n) {
   const VolumeGeometry& g = ct.geometry;
-  double previous = sample_hu(ct, g.to_index(p));
+  double previous = sample_hu(ct, p);
   if (previous < threshold_hu) return p;
   for (double t = edge_step_mm; t <= edge_search_mm; t += edge_step_mm) {
-    const double hu = sample_hu(ct, g.to_index(p + t * n));
+    const double hu = sample_hu(ct, p + t * n);
     if (hu < threshold_hu) {
       const double back = (previous - threshold_hu) / (previous - hu) * edge_step_mm;
       return p + (t - edge_step_mm + back) * n;

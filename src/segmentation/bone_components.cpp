@@ -31,23 +31,5 @@ std::vector<std::uint8_t> paint_components(const BoneComponents& bone,
   return out;
 }
 
-double sample_hu(const HuVolume& ct, const Eigen::Vector3d& ijk) {
-  const auto& d = ct.geometry.dims;
-  const double fi = std::floor(ijk.x()), fj = std::floor(ijk.y()), fk = std::floor(ijk.z());
-  const auto i0 = static_cast<std::int64_t>(fi), j0 = static_cast<std::int64_t>(fj),
-             k0 = static_cast<std::int64_t>(fk);
-  const double u = ijk.x() - fi, v = ijk.y() - fj, w = ijk.z() - fk;
-  double sum = 0;
-  for (int c = 0; c < 8; ++c) {
-    const std::int64_t i = i0 + (c & 1), j = j0 + ((c >> 1) & 1), k = k0 + ((c >> 2) & 1);
-    const double weight = ((c & 1) ? u : 1 - u) * ((c & 2) ? v : 1 - v) * ((c & 4) ? w : 1 - w);
-    if (weight == 0) continue;
-    const double hu = (i < 0 || j < 0 || k < 0 || i >= d[0] || j >= d[1] || k >= d[2])
-                          ? -1000.0
-                          : static_cast<double>(ct.at(i, j, k));
-    sum += weight * hu;
-  }
-  return sum;
-}
 
 }  // namespace coxa::seg

@@ -39,12 +39,11 @@ double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps) {
     double w = 1;
     for (int a = 0; a < 3; ++a) {
       const int up = (corner >> a) & 1;
-      at[a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(f[a]) + up, 0,
-                                       g.dims[static_cast<std::size_t>(a)] - 1);
-      const double t = x[a] - f[a];
-      w *= up ? t : 1 - t;
+      at[a] = static_cast<std::int64_t>(f[a]) + up;
+      w *= up ? x[a] - f[a] : 1 - (x[a] - f[a]);
     }
-    acc += w * ct.at(at[0], at[1], at[2]);
+    if (w == 0) continue;
+    acc += w * (g.inside(at[0], at[1], at[2]) ? ct.at(at[0], at[1], at[2]) : -1000.0);
   }
   return acc;
 }

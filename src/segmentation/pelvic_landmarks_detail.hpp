@@ -25,8 +25,7 @@ BoneComponents label_bone(const Context& ctx);
 std::vector<std::uint8_t> paint_components(const BoneComponents& bone,
                                            const std::vector<std::uint8_t>& keep, int threads);
 
-// Trilinear HU at a continuous voxel index; outside the volume, air.
-double sample_hu(const HuVolume& ct, const Eigen::Vector3d& ijk);
+
 
 // ---- femoral heads (femoral_head_votes.cpp) ----
 

@@ -46,7 +46,7 @@ struct Frame {
   }
 };
 
-// Trilinear HU of the CT at an LPS point (clamped to the border voxels outside the volume).
+// Trilinear HU of the CT at an LPS point; outside the volume counts as air (-1000 HU).
 double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps);
 
 // Which box faces count as the outside when filling cavities: [axis][0 = low, 1 = high].
