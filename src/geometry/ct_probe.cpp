@@ -65,20 +65,32 @@ double CtProbe::refine(const Eigen::Vector3d& c, const Eigen::Vector3d& d, doubl
 
 CtProbe::Edges CtProbe::edges(const Eigen::Vector3d& center, const Eigen::Vector3d& dir,
                               double r0, double r1) const {
+  // A gap in the femur label no longer than this along the ray is the roughness of the label's
+  // surface, not the neck: labels resampled from an oblique grid (prepare --labels) have
+  // staircase teeth and pits a label voxel in size, and without this a ray that leaves the
+  // femur through a pit and re-enters it was dropped, which stopped the centre-edge scan far
+  // short of the rim. The edges are refined from the CT within +-2 mm of the label's
+  // transition, so the labels are trusted to about that much anyway.
+  constexpr double max_gap_in_femur_mm = 2.0;
   Edges e;
   const VolumeGeometry& g = labels_.geometry;
   const double step = 0.35 * std::min({g.spacing_mm.x(), g.spacing_mm.y(), g.spacing_mm.z()});
   bool in_femur = label(center + r0 * dir) == label_femur;
   if (!in_femur) return e;  // the ray does not start inside the head
+  double left_at = -1;  // where the ray last left the femur label
   for (double r = r0; r <= r1; r += step) {
     const std::uint8_t l = label(center + r * dir);
     if (in_femur) {
       if (l != label_femur) {
         in_femur = false;
+        left_at = r;
         e.femur_mm = refine(center, dir, r - 0.5 * step, false);
       }
     } else if (l == label_femur) {
-      return Edges{};  // re-entering the femur (the neck, the trochanter): not the head
+      if (r - left_at > max_gap_in_femur_mm)
+        return Edges{};  // re-entering the femur (the neck, the trochanter): not the head
+      in_femur = true;
+      e.femur_mm = -1;
     } else if (l == label_pelvis) {
       e.pelvis_mm = refine(center, dir, r - 0.5 * step, true);
       return e;
