@@ -47,4 +47,19 @@ namespace coxa {
 void write_labels(h5::File& file, const LabelVolume& labels);
 LabelVolume read_labels(const h5::File& file);
 
+// Where the label volume came from, as attributes of /model/labels (write after write_labels).
+// Never a path or a patient field: the label file is named by its format only.
+struct SegmentationProvenance {
+  std::string method;  // "coxa_threshold" (segment_hip) | "external_labels" (--labels)
+  double bone_threshold_hu = 0;  // coxa_threshold only
+  // external_labels only:
+  std::string label_format;   // "nifti" | "nrrd" | "slicer-seg-nrrd" | "metaimage"
+  std::string label_mapping;  // how the labels were chosen, e.g. "totalsegmentator-v2-numbers"
+  std::int64_t femur_label = 0, pelvis_label = 0;  // the label numbers in the file
+  std::int64_t femur_layer = 0, pelvis_layer = 0;  // their layers (Slicer's 4-D .seg.nrrd)
+  std::string femur_segment, pelvis_segment;       // segment names where the file has them
+  bool resampled = false;  // true: the labels were resampled from another grid onto the CT's
+};
+void write_segmentation_provenance(h5::File& file, const SegmentationProvenance& provenance);
+
 }  // namespace coxa

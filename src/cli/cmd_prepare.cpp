@@ -1,3 +1,4 @@
+// `coxa prepare CT [--labels SEG [--label BONE=VALUE]...] --out model.h5` and
 // `coxa prepare --acetabulum MESH (--femoral-head MESH | --head-sphere X,Y,Z,R) --out model.h5`
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -20,6 +21,8 @@ struct PrepareOptions {
   std::string input;  // a CT: DICOM folder, .nii/.nii.gz, .mha/.mhd
   std::string series;
   std::string acetabulum, femoral_head, head_sphere, out, side = "right", mesh_frame = "lps";
+  std::string labels;                      // an external segmentation of the CT
+  std::vector<std::string> label_options;  // --label BONE=VALUE
 };
 
 HeadSphere parse_head_sphere(const std::string& text) {
@@ -97,10 +100,16 @@ int run_prepare_mesh(const PrepareOptions& o, const GlobalOptions& g) {
 }
 
 int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
-  if (o.input.empty()) return run_prepare_mesh(o, g);
+  if (o.input.empty()) {
+    if (!o.labels.empty() || !o.label_options.empty())
+      throw ConfigError("prepare: --labels and --label give the segmentation of a CT; expected a "
+                        "CT (INPUT) with them");
+    return run_prepare_mesh(o, g);
+  }
   if (!o.acetabulum.empty() || !o.femoral_head.empty() || !o.head_sphere.empty())
     throw ConfigError("prepare: give either a CT (INPUT) or surfaces (--acetabulum ...), not both");
-  return run_prepare_ct(CtPrepareRequest{o.input, o.series, o.side, o.out}, g);
+  return run_prepare_ct(
+      CtPrepareRequest{o.input, o.series, o.side, o.out, o.labels, o.label_options}, g);
 }
 
 }  // namespace
@@ -110,11 +119,23 @@ void register_prepare(CLI::App& app, GlobalOptions& global, std::function<int()>
   CLI::App* cmd = app.add_subcommand(
       "prepare", "Build a joint model (model.h5) from a CT or from segmented surfaces\n"
                  "  coxa prepare ct-folder/ --side right --out model.h5\n"
+                 "  coxa prepare ct.nii.gz --labels segmentation.nii.gz --side left --out model.h5\n"
                  "  coxa prepare --acetabulum acetabulum.stl --head-sphere 0,0,0,22.5 --out model.h5");
   cmd->add_option("input", o->input,
                   "CT: a DICOM series folder, .nii/.nii.gz or .mha/.mhd (else give surfaces)")
       ->check(CLI::ExistingPath);
   cmd->add_option("--series", o->series, "SeriesInstanceUID to use when a folder holds several");
+  cmd->add_option("--labels", o->labels,
+                  "External segmentation of the CT (.nii/.nii.gz, .nrrd/.nhdr/.seg.nrrd, "
+                  ".mha/.mhd) used instead of coxa's own; TotalSegmentator's labels by default "
+                  "(docs/external-labels.md)")
+      ->check(CLI::ExistingFile);
+  // One value per occurrence, so that `--label femur=76 CT` never takes the CT as a label.
+  cmd->add_option("--label", o->label_options,
+                  "BONE=VALUE (repeatable): which label of --labels is the femur or the pelvis, "
+                  "a label number or a segment name, e.g. --label femur=76 --label pelvis=78")
+      ->expected(1)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   cmd->add_option("--acetabulum", o->acetabulum, "Acetabular surface (STL, PLY, OBJ), mm")
       ->check(CLI::ExistingFile);
   cmd->add_option("--femoral-head", o->femoral_head, "Femoral head surface (STL, PLY, OBJ), mm")

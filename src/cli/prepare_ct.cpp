@@ -5,11 +5,11 @@
 #include <chrono>
 
 #include "cli/json_writer.hpp"
+#include "cli/prepare_segmentation.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
-#include "coxa/segmentation.hpp"
 
 namespace coxa::cli {
 
@@ -21,6 +21,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
   const Config config = resolve_config(g);
+  const LabelImportOptions label_options = label_import_options(req, g);
   const auto t0 = std::chrono::steady_clock::now();
   CtReadOptions read_options;
   if (!req.series.empty()) read_options.series_uid = req.series;
@@ -31,22 +32,14 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                ct.metadata.format, dims[0], dims[1], dims[2], ct.hu.geometry.spacing_mm.x(),
                ct.hu.geometry.spacing_mm.y(), ct.hu.geometry.spacing_mm.z(), t_read);
 
-  SegmentationOptions seg_options;
-  seg_options.bone_threshold_hu = config.segmentation.bone_threshold_hu;
-  seg_options.side = side_from_string(req.side);
-  seg_options.threads = g.threads;
-  SegmentationReport seg_report;
-  const auto t1 = std::chrono::steady_clock::now();
-  const LabelVolume labels = segment_hip(ct.hu, seg_options, &seg_report);
-  const double t_seg = seconds_since(t1);
-  spdlog::info("segmented: pelvis {} voxels, femur {} voxels{} ({:.2f} s)",
-               seg_report.pelvis_voxels, seg_report.femur_voxels,
-               seg_report.separated_by_erosion ? ", split across the joint space" : "", t_seg);
+  const PreparedLabels segmentation = segment_or_import(ct, req, label_options, config, g);
+  const LabelVolume& labels = segmentation.labels;
 
   CtPrepareReport report;
   const auto t2 = std::chrono::steady_clock::now();
-  JointModel model = prepare_from_ct(ct.hu, labels, seg_options.side, config.joint_surface, &report);
+  JointModel model = prepare_from_ct(ct.hu, labels, label_options.side, config.joint_surface, &report);
   model.source_description = ct.metadata.format + " CT";  // never names or IDs
+  if (!segmentation.source.empty()) model.source_description += ", " + segmentation.source;
   const double t_geom = seconds_since(t2);
   const Coverage& cov = *model.coverage;
   spdlog::info("femoral head radius {:.2f} mm (fit rms {:.2f} mm); {} joint-surface triangles, "
@@ -64,6 +57,7 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
     write_provenance(file, FileProvenance{to_toml(config), "cpu", "cpu", "prepare"});
     write_model(file, model);
     write_labels(file, labels);
+    write_segmentation_provenance(file, segmentation.provenance);
     file.close();
   }
   target.commit();
@@ -85,6 +79,7 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
       .num("thickness_median_mm", report.thickness_median_mm)
       .str("side", to_string(model.side))
       .str("frame_source", model.frame_source)
+      .object("segmentation", segmentation.json)
       .num("seconds", seconds_since(t0));
   print_json(g, j.text());
   spdlog::info("wrote {} ({:.2f} s in all)", req.out, seconds_since(t0));

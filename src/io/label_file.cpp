@@ -29,6 +29,24 @@ void write_labels(h5::File& file, const LabelVolume& labels) {
   file.write("/model/labels/direction", dir, {3, 3}, "1");
 }
 
+void write_segmentation_provenance(h5::File& file, const SegmentationProvenance& p) {
+  const std::string g = "/model/labels";
+  file.set_attr(g, "segmentation_method", p.method);
+  if (p.method != "external_labels") {
+    file.set_attr(g, "bone_threshold_hu", p.bone_threshold_hu);
+    return;
+  }
+  file.set_attr(g, "label_file_format", p.label_format);
+  file.set_attr(g, "label_mapping", p.label_mapping);
+  file.set_attr(g, "femur_label", p.femur_label);
+  file.set_attr(g, "pelvis_label", p.pelvis_label);
+  file.set_attr(g, "femur_layer", p.femur_layer);
+  file.set_attr(g, "pelvis_layer", p.pelvis_layer);
+  if (!p.femur_segment.empty()) file.set_attr(g, "femur_segment", p.femur_segment);
+  if (!p.pelvis_segment.empty()) file.set_attr(g, "pelvis_segment", p.pelvis_segment);
+  file.set_attr(g, "resampled_to_ct", std::int64_t{p.resampled ? 1 : 0});
+}
+
 LabelVolume read_labels(const h5::File& file) {
   if (!file.exists("/model/labels/voxels"))
     throw InputError(fmt::format("model file '{}' has no /model/labels (a model prepared from "
