@@ -44,7 +44,7 @@ PreparedLabels import_with(const CtImage& ct, const CtPrepareRequest& req,
   const auto t0 = std::chrono::steady_clock::now();
   PreparedLabels out;
   out.labels = import_labels(req.labels, ct.hu.geometry, options, &report);
-  spdlog::info("external labels ({}): femur {} ({} voxels on the CT), pelvis {} ({} voxels)",
+  spdlog::info("external labels ({}): femur {}, {} voxels on the CT; pelvis {}, {} voxels",
                report.format, report.femur.description, report.femur.ct_voxels,
                report.pelvis.description, report.pelvis.ct_voxels);
   spdlog::info("label grid {} x {} x {} at {:.3g} x {:.3g} x {:.3g} mm: {} ({:.2f} s)",

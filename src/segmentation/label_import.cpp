@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
+
 #include "coxa/error.hpp"
 #include "coxa/label_import.hpp"
 #include "segmentation/label_import_detail.hpp"

@@ -15,8 +15,6 @@ namespace fs = std::filesystem;
 
 const char* side_word(Side side) { return side == Side::left ? "left" : "right"; }
 
-std::string bone_name(const char* bone) { return std::string(bone) == "femur" ? "femur" : "pelvis"; }
-
 // TotalSegmentator's own segment name (femur_right) in either word order, as its Slicer
 // extension writes it: the class name as the segment ID, "Right femur"-like standard names.
 bool matches_default(const Segment& s, const std::string& bone_word, const std::string& side) {
@@ -108,12 +106,12 @@ BoneLabel choose_one(const fs::path& path, const std::vector<Segment>& segments,
       return matches_default(s, w.ts_word, side_word(side));
     });
     if (matches.size() == 1) return from_segment(*matches[0], "segment-names", "");
-    if (matches.size() > 1) ambiguous(path, "the " + bone_name(w.bone) + " name " + ts_name, matches);
+    if (matches.size() > 1) ambiguous(path, std::string("the ") + w.bone + " name " + ts_name, matches);
     throw InputError(fmt::format(
         "{}: no segment is named {} (or '{} {}'), the {} of the {} hip; the file's segments are: "
         "{}; expected TotalSegmentator's segment names (femur_left, femur_right, hip_left, "
         "hip_right) or the {}'s segment given with --label {}=NAME",
-        describe(path), ts_name, side_word(side), w.ts_word, bone_name(w.bone), side_word(side),
+        describe(path), ts_name, side_word(side), w.ts_word, w.bone, side_word(side),
         list_segments(segments), w.bone, w.bone));
   }
   BoneLabel b;

@@ -104,10 +104,10 @@ void check_against_ct(const fs::path& path, const Classified& c, const LabelMapp
     const double fraction = static_cast<double>(inside) / static_cast<double>(total);
     if (fraction < k_min_inside_fraction)
       throw InputError(fmt::format(
-          "{}: only {:.0f} % of the labelled {} ({}, {} voxels) lies inside the CT's field of "
-          "view; expected at least {:.0f} % (a label file of another scan, or a wrong origin or "
+          "{}: only {:.0f} % of the {} voxels of the {}, {}, lie inside the CT's field of view; "
+          "expected at least {:.0f} % (a label file of another scan, or a wrong origin or "
           "direction?): the label volume spans {}, the CT {} (LPS)",
-          describe(path), 100.0 * fraction, bone, label.description, total,
+          describe(path), 100.0 * fraction, total, bone, label.description,
           100.0 * k_min_inside_fraction, box_text(file_box), box_text(ct_box)));
   };
   check("femur", m.femur, femur_inside, c.femur_voxels);
