@@ -146,6 +146,13 @@ Classified classify_as(const fs::path& path, const RawLabelFile& raw, const Labe
     }
   }
   for (auto& c : counters) out.values.push_back(c.counts());
+  for (std::size_t l = 0; l < out.values.size(); ++l)
+    if (out.values[l].size() > k_max_distinct_labels)
+      throw InputError(fmt::format(
+          "{}: {} holds {} distinct values; expected a label volume (at most {} labels): is it an "
+          "intensity image, the CT itself?",
+          describe(path), layers > 1 ? fmt::format("layer {}", l) : std::string("the volume"),
+          out.values[l].size(), k_max_distinct_labels));
   return out;
 }
 

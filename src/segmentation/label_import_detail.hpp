@@ -101,7 +101,10 @@ struct Classified {
   std::vector<std::map<std::int64_t, std::int64_t>> values;
 };
 
-// label_classify.cpp. InputError naming the value for a voxel that is not a whole number.
+// label_classify.cpp. InputError naming the value for a voxel that is not a whole number, and
+// for a layer with more distinct values than a label volume has (an intensity image: a CT's
+// thousands of HU values; TotalSegmentator's largest task has 117 classes).
+inline constexpr std::size_t k_max_distinct_labels = 1000;
 Classified classify(const std::filesystem::path& path, const RawLabelFile& raw,
                     const LabelMapping& mapping);
 

@@ -690,6 +690,11 @@ TEST(ExternalLabels, FileRefusalsNameTheProblem) {
   write_nrrd(f, dir / "float.nrrd");
   EXPECT_EQ(differing(import_labels(dir / "float.nrrd", p.ct.geometry, {}), p.truth), 0);
 
+  // The CT itself given as the label file.
+  write_nifti(p.ct, dir / "ct.nii.gz");
+  EXPECT_NE(message(dir / "ct.nii.gz").find("distinct values; expected a label volume"),
+            std::string::npos) << message(dir / "ct.nii.gz");
+
   // A header claiming a huge volume is refused before anything is allocated.
   std::ofstream(dir / "huge.nrrd", std::ios::binary)
       << "NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\n"
