@@ -389,6 +389,35 @@ TEST(ExternalLabels, CoarserShiftedRotatedGridGivesNearlyTheSameModel) {
   }
 }
 
+TEST(ExternalLabels, RotatedGridIsPlacedAlikeFromNiftiNrrdAndMetaImage) {
+  // One oblique label grid written in the three formats (NIfTI's RAS affine, NRRD's LPS space
+  // directions, MetaImage's TransformMatrix): each must land on the same CT voxels. NIfTI's
+  // float32 affine may move a voxel centre by ~1e-5 mm, which can flip a rare tie.
+  const Phantom p = make();
+  VolumeGeometry g = p.truth.geometry;
+  g.spacing_mm = Eigen::Vector3d(0.9, 1.0, 1.1);
+  g.direction = Eigen::AngleAxisd(0.4, Eigen::Vector3d(2, 1, -1).normalized()).toRotationMatrix();
+  for (int a = 0; a < 3; ++a) g.dims[a] = 150;
+  const VolumeGeometry& ct = p.ct.geometry;
+  const Eigen::Vector3d centre = ct.to_lps(0.5 * Eigen::Vector3d(ct.dims[0] - 1, ct.dims[1] - 1, ct.dims[2] - 1));
+  g.origin_mm = centre - g.direction * g.spacing_mm.cwiseProduct(Eigen::Vector3d::Constant(74.5));
+  const LabelVolume oblique = on_grid(p.truth, g);
+  const fs::path dir = test::scratch_dir("labels-oblique-formats");
+  NrrdFile f;
+  f.geometry = g;
+  f.values = layer_values(oblique, ts_hip_right, ts_femur_right);
+  write_nrrd(f, dir / "oblique.nrrd");
+  HuVolume numbers;
+  numbers.geometry = g;
+  numbers.data.assign(f.values.begin(), f.values.end());
+  write_nifti(numbers, dir / "oblique.nii.gz");
+  write_metaimage(numbers, dir / "oblique.mha");
+  const LabelVolume from_nrrd = import_labels(dir / "oblique.nrrd", ct, {});
+  EXPECT_GT(count(from_nrrd, label_femur), count(p.truth, label_femur) / 2);
+  EXPECT_LE(differing(import_labels(dir / "oblique.nii.gz", ct, {}), from_nrrd), 10);
+  EXPECT_EQ(differing(import_labels(dir / "oblique.mha", ct, {}), from_nrrd), 0);
+}
+
 TEST(ExternalLabels, MetaImageAndDetachedNrrdAreRead) {
   const Phantom p = make();
   const fs::path dir = test::scratch_dir("labels-formats");
