@@ -40,11 +40,14 @@ struct LabelImportOptions {
 void add_label_option(const std::string& text, LabelImportOptions& options);
 
 // What the import chose and did, for the log, model.h5 and --json. It holds no path and no
-// field of the file's header other than the chosen segments' names and label numbers.
+// field of the file's header other than the chosen label numbers and the names they were
+// chosen by. (`description`, with whatever the file calls the segment, is for the log only.)
 struct ImportedBone {
   std::int64_t value = 0;    // the label number in the file
   int layer = 0;             // the component (Slicer layer) it lies in; 0 for a 3-D file
-  std::string segment_name;  // the segment's name where the file carries names, else ""
+  // The segment's name when it was chosen by name (TotalSegmentator's, or the one given with
+  // --label), else "": a segment chosen by its number may carry any text, kept out of outputs.
+  std::string segment_name;
   std::string description;   // e.g. "label 76 (femur_right, TotalSegmentator v2)"
   std::int64_t file_voxels = 0;  // voxels with this label in the file
   std::int64_t ct_voxels = 0;    // voxels labelled on the CT's grid after resampling

@@ -69,7 +69,7 @@ std::string normalized_name(const std::string& name);
 struct BoneLabel {
   int layer = 0;
   std::int64_t value = 0;
-  std::string segment_name;  // "" when the file carries no names
+  std::string segment_name;  // "" without names, or when chosen by number (label_mapping.cpp)
   std::string description;   // for messages and the model file
   std::string mapping;       // "totalsegmentator-v2-numbers" | "segment-names" | "command-line"
 };

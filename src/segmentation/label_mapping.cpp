@@ -38,11 +38,15 @@ std::string list_segments(const std::vector<Segment>& segments) {
   return out;
 }
 
-BoneLabel from_segment(const Segment& s, const std::string& mapping, const std::string& how) {
+// `keep_name`: whether the segment's name may be recorded in the outputs. Only a name that is
+// TotalSegmentator's anatomy name or the one typed with --label is: a segment chosen by its
+// number could be named anything, and no free text of an input file reaches an output.
+BoneLabel from_segment(const Segment& s, const std::string& mapping, const std::string& how,
+                       bool keep_name) {
   BoneLabel b;
   b.layer = s.layer;
   b.value = s.value;
-  b.segment_name = s.name.empty() ? s.id : s.name;
+  if (keep_name) b.segment_name = s.name.empty() ? s.id : s.name;
   b.description = "segment " + s.text() + how;
   b.mapping = mapping;
   return b;
@@ -77,7 +81,8 @@ BoneLabel choose_one(const fs::path& path, const std::vector<Segment>& segments,
   if (choice && choice->value) {
     const std::int64_t v = *choice->value;
     const auto matches = find(segments, [&](const Segment& s) { return s.value == v; });
-    if (matches.size() == 1) return from_segment(*matches[0], "command-line", " (" + option + ")");
+    if (matches.size() == 1)
+      return from_segment(*matches[0], "command-line", " (" + option + ")", false);
     if (matches.size() > 1) ambiguous(path, option, matches);
     if (components > 1)
       throw InputError(fmt::format("{}: {}: no segment has label {}; the file's segments are: "
@@ -95,8 +100,10 @@ BoneLabel choose_one(const fs::path& path, const std::vector<Segment>& segments,
                                    "names (a plain label volume); expected a label number, e.g. "
                                    "--label {}={} (TotalSegmentator v2's {})",
                                    describe(path), option, w.bone, w.ts_value, ts_name));
-    const auto matches = find(segments, [&](const Segment& s) { return matches_exact(s, choice->name); });
-    if (matches.size() == 1) return from_segment(*matches[0], "command-line", " (" + option + ")");
+    const auto matches =
+        find(segments, [&](const Segment& s) { return matches_exact(s, choice->name); });
+    if (matches.size() == 1)
+      return from_segment(*matches[0], "command-line", " (" + option + ")", true);
     if (matches.size() > 1) ambiguous(path, option, matches);
     throw InputError(fmt::format("{}: {}: no segment has that name or ID; the file's segments "
                                  "are: {}", describe(path), option, list_segments(segments)));
@@ -105,7 +112,7 @@ BoneLabel choose_one(const fs::path& path, const std::vector<Segment>& segments,
     const auto matches = find(segments, [&](const Segment& s) {
       return matches_default(s, w.ts_word, side_word(side));
     });
-    if (matches.size() == 1) return from_segment(*matches[0], "segment-names", "");
+    if (matches.size() == 1) return from_segment(*matches[0], "segment-names", "", true);
     if (matches.size() > 1) ambiguous(path, std::string("the ") + w.bone + " name " + ts_name, matches);
     throw InputError(fmt::format(
         "{}: no segment is named {} (or '{} {}'), the {} of the {} hip; the file's segments are: "

@@ -584,7 +584,9 @@ TEST(ExternalLabels, SegmentNamesOverrideInASegNrrd) {
   LabelImportReport report;
   EXPECT_EQ(differing(import_labels(dir / "named.seg.nrrd", p.ct.geometry, o, &report), p.truth), 0);
   EXPECT_EQ(report.femur.segment_name, "thigh bone");
-  EXPECT_EQ(report.pelvis.segment_name, "Os coxae");
+  // Chosen by its number, the segment's name (any text) is not kept for the outputs.
+  EXPECT_EQ(report.pelvis.segment_name, "");
+  EXPECT_NE(report.pelvis.description.find("'Os coxae' (label 2, layer 0)"), std::string::npos);
   // A name in a plain file is refused, pointing at label numbers.
   write_nifti(relabelled(p.truth, 2, 1, 0), dir / "plain.nii");
   LabelImportOptions by_name;
@@ -742,7 +744,7 @@ TEST(ExternalLabels, HeaderFieldsOfTheLabelFileNeverReachTheOutputs) {
   f.values = layer_values(p.truth, 2, 1);
   f.segments = {{"femur_right", "femur_right", 0, 1}, {"hip_right", "hip_right", 0, 2}};
   f.extra_lines = {"PatientName:=DOE^JANE", "PatientID:=MRN-99887766",
-                   "Segment0_Description:=drawn for JANE DOE"};
+                   "Segment0_Description:=drawn for JANE DOE", "Segment2_Name:=JANE DOE"};
   const fs::path seg = r.dir / "DOE_JANE.seg.nrrd";
   write_nrrd(f, seg);
   ASSERT_EQ(prepare(r, seg, ""), 0) << file_text(r.log);
@@ -752,6 +754,15 @@ TEST(ExternalLabels, HeaderFieldsOfTheLabelFileNeverReachTheOutputs) {
     for (const char* secret : {"DOE", "JANE", "MRN-99887766"})
       EXPECT_EQ(bytes.find(secret), std::string::npos) << secret << " found in " << out;
   }
+  // A segment chosen by its number is recorded by its number only, whatever its name.
+  f.segments = {{"s1", "JANE DOE's femur", 0, 1}, {"s2", "JANE DOE's hip", 0, 2}};
+  f.extra_lines.clear();
+  write_nrrd(f, seg);
+  fs::remove(r.model);
+  ASSERT_EQ(prepare(r, seg, "--label femur=1 --label pelvis=2"), 0) << file_text(r.log);
+  EXPECT_EQ(h5::File::open_read(r.model).attr_double("/model/labels", "femur_label"), 1.0);
+  for (const fs::path& out : {r.model, r.json})
+    EXPECT_EQ(file_text(out).find("JANE"), std::string::npos) << out;
 }
 
 }  // namespace
