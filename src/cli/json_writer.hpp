@@ -1,5 +1,5 @@
 // A tiny JSON object writer for --json summaries (flat keys, nested objects, arrays of
-// numbers). Non-finite numbers become null, as JSON has no NaN.
+// numbers or strings). Non-finite numbers become null, as JSON has no NaN.
 #pragma once
 #include <fmt/format.h>
 
@@ -22,6 +22,11 @@ class JsonObject {
     std::string s = "[";
     for (std::size_t i = 0; i < v.size(); ++i)
       s += (i ? ", " : "") + (std::isfinite(v[i]) ? fmt::format("{}", v[i]) : std::string("null"));
+    return raw(key, s + "]");
+  }
+  JsonObject& strings(const std::string& key, const std::vector<std::string>& v) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + quote(v[i]);
     return raw(key, s + "]");
   }
   JsonObject& object(const std::string& key, const JsonObject& o) { return raw(key, o.text()); }

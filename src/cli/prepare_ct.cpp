@@ -8,13 +8,14 @@
 #include <vector>
 
 #include "cli/json_writer.hpp"
+#include "cli/prepare_segmentation.hpp"
 #include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/find_pelvic_landmarks.hpp"
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
-#include "coxa/segmentation.hpp"
+#include "coxa/model_quality.hpp"
 
 namespace coxa::cli {
 
@@ -53,10 +54,27 @@ JsonObject landmarks_json(const PelvicLandmarks& l) {
       .num("rotation_deg", o.rotation_deg);
   return j;
 }
+JsonObject quality_json(const ModelQuality& q) {
+  JsonObject spaces;
+  for (std::size_t i = 0; i < q.joint_space_mm.size(); ++i)
+    spaces.num("p" + std::to_string(joint_space_percentiles[i]), q.joint_space_mm[i]);
+  JsonObject j;
+  j.integer("pelvis_voxels", q.pelvis_voxels)
+      .integer("femur_voxels", q.femur_voxels)
+      .num("head_radius_mm", q.head_radius_mm)
+      .num("head_fit_rms_mm", q.head_fit_rms_mm)
+      .object("joint_space_mm", spaces)
+      .str("segmentation_method", q.segmentation_method)
+      .str("split_method", q.split_method)
+      .str("frame_source", q.frame_source)
+      .strings("warnings", q.warnings);
+  return j;
+}
 }  // namespace
 
 int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
   const Config config = resolve_config(g);
+  const LabelImportOptions label_options = label_import_options(req, g);
   const auto t0 = std::chrono::steady_clock::now();
   CtReadOptions read_options;
   if (!req.series.empty()) read_options.series_uid = req.series;
@@ -67,17 +85,8 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                ct.metadata.format, dims[0], dims[1], dims[2], ct.hu.geometry.spacing_mm.x(),
                ct.hu.geometry.spacing_mm.y(), ct.hu.geometry.spacing_mm.z(), t_read);
 
-  SegmentationOptions seg_options;
-  seg_options.bone_threshold_hu = config.segmentation.bone_threshold_hu;
-  seg_options.side = side_from_string(req.side);
-  seg_options.threads = g.threads;
-  SegmentationReport seg_report;
-  const auto t1 = std::chrono::steady_clock::now();
-  const LabelVolume labels = segment_hip(ct.hu, seg_options, &seg_report);
-  const double t_seg = seconds_since(t1);
-  spdlog::info("segmented: pelvis {} voxels, femur {} voxels{} ({:.2f} s)",
-               seg_report.pelvis_voxels, seg_report.femur_voxels,
-               seg_report.split_method == "graph_cut" ? ", cut across the joint space" : "", t_seg);
+  const PreparedLabels segmentation = segment_or_import(ct, req, label_options, config, g);
+  const LabelVolume& labels = segmentation.labels;
 
   const auto t_app = std::chrono::steady_clock::now();
   PelvicLandmarkOptions app_options;
@@ -89,9 +98,10 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
 
   CtPrepareReport report;
   const auto t2 = std::chrono::steady_clock::now();
-  JointModel model = prepare_from_ct(ct.hu, labels, seg_options.side, config.joint_surface, &report,
-                                     &pelvis);
+  JointModel model = prepare_from_ct(ct.hu, labels, label_options.side, config.joint_surface,
+                                     &report, &pelvis);
   model.source_description = ct.metadata.format + " CT";  // never names or IDs
+  if (!segmentation.source.empty()) model.source_description += ", " + segmentation.source;
   const double t_geom = seconds_since(t2);
   const Coverage& cov = *model.coverage;
   spdlog::info("femoral head radius {:.2f} mm (fit rms {:.2f} mm); {} joint-surface triangles, "
@@ -101,6 +111,9 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                report.thickness_median_mm, cov.lce_deg, cov.ace_deg, cov.acetabular_index_deg,
                cov.head_coverage_pct, t_geom);
   spdlog::info("{}", describe_frame(model));
+  const ModelQuality quality = assess_model(model, labels, report, segmentation.provenance.method,
+                                            segmentation.provenance.split_method);
+  for (const auto& w : quality.warnings) spdlog::warn("{}", w);
 
   h5::AtomicPath target(req.out);
   {
@@ -108,6 +121,8 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
     write_provenance(file, FileProvenance{to_toml(config), "cpu", "cpu", "prepare"});
     write_model(file, model);
     write_labels(file, labels);
+    write_segmentation_provenance(file, segmentation.provenance);
+    write_model_quality(file, quality);
     file.close();
   }
   target.commit();
@@ -128,7 +143,9 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
       .integer("springs", static_cast<long long>(report.springs))
       .num("thickness_median_mm", report.thickness_median_mm)
       .str("side", to_string(model.side))
-      .str("frame_source", model.frame_source);
+      .str("frame_source", model.frame_source)
+      .object("segmentation", segmentation.json)
+      .object("quality", quality_json(quality));
   if (model.pelvic_landmarks)
     j.object("pelvic_landmarks", landmarks_json(*model.pelvic_landmarks)).null("frame_fallback_reason");
   else

@@ -9,10 +9,14 @@
 namespace coxa::detail {
 
 inline constexpr double centre_edge_step_deg = 0.25;
+// A gap in the coverage narrower than this is a hole in the labels (a ray lost to label
+// roughness, a perforated plate on a coarse scan), not the rim: the scan goes on past it.
+inline constexpr double centre_edge_hole_deg = 5.0;
 
 // In the plane spanned by superior (z) and `toward`, the last angle from vertical toward
-// `toward` up to which the head stays covered (covered(direction) >= 0); negative when the edge
-// lies on the other side of vertical. A template so the covered test inlines in hot loops.
+// `toward` up to which the head stays covered (covered(direction) >= 0, holes narrower than
+// centre_edge_hole_deg bridged); negative when the edge lies on the other side of vertical.
+// A template so the covered test inlines in hot loops.
 template <typename Covered>
 double centre_edge_angle(const Covered& covered, const Eigen::Vector3d& toward) {
   auto dir = [&](double deg) {
@@ -20,13 +24,18 @@ double centre_edge_angle(const Covered& covered, const Eigen::Vector3d& toward) 
     return Eigen::Vector3d(std::sin(a) * toward + std::cos(a) * Eigen::Vector3d::UnitZ());
   };
   constexpr double step = centre_edge_step_deg;
-  if (covered(dir(0.0)) >= 0) {
-    double last = 0.0;
-    for (double a = step; a <= 120.0; a += step) {
-      if (covered(dir(a)) < 0) break;
-      last = a;
+  // Covered within a hole's width of vertical: scan outward, bridging holes.
+  double first = 1e9;
+  for (double a = -centre_edge_hole_deg; a <= centre_edge_hole_deg; a += step)
+    if (covered(dir(a)) >= 0) {
+      first = a;
+      break;
     }
-    return last;
+  if (first <= centre_edge_hole_deg) {
+    double last = std::max(first, 0.0);
+    for (double a = last + step; a <= 120.0 && a - last < centre_edge_hole_deg; a += step)
+      if (covered(dir(a)) >= 0) last = a;
+    return first > 0 && last == first ? first : last;
   }
   for (double a = -step; a >= -90.0; a -= step)
     if (covered(dir(a)) >= 0) return a;

@@ -1,0 +1,61 @@
+// The quality report of a CT-derived model (model_quality.hpp).
+#include "coxa/model_quality.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <numeric>
+
+namespace coxa {
+
+namespace {
+
+// The p-th percentile of `values` weighted by `weights` (the smallest value below which at
+// least p % of the weight lies).
+double weighted_percentile(const std::vector<double>& values, const std::vector<double>& weights,
+                           double p) {
+  std::vector<std::size_t> order(values.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+  const double total = std::accumulate(weights.begin(), weights.end(), 0.0);
+  double below = 0;
+  for (std::size_t i : order) {
+    below += weights[i];
+    if (below >= 0.01 * p * total) return values[i];
+  }
+  return values.empty() ? 0.0 : values[order.back()];
+}
+
+}  // namespace
+
+ModelQuality assess_model(const JointModel& model, const LabelVolume& labels,
+                          const CtPrepareReport& report, const std::string& segmentation_method,
+                          const std::string& split_method) {
+  ModelQuality q;
+  for (std::uint8_t v : labels.data) {
+    q.pelvis_voxels += v == label_pelvis;
+    q.femur_voxels += v == label_femur;
+  }
+  q.head_radius_mm = model.head_radius_mm;
+  q.head_fit_rms_mm = report.head_fit_rms_mm;
+  const JointSurface& s = model.surface;
+  for (std::size_t i = 0; i < joint_space_percentiles.size(); ++i)
+    q.joint_space_mm[i] = weighted_percentile(s.thickness_mm, s.area_mm2, joint_space_percentiles[i]);
+  q.segmentation_method = segmentation_method;
+  q.split_method = split_method;
+  q.frame_source = model.frame_source;
+  if (q.head_radius_mm < adult_head_radius_min_mm || q.head_radius_mm > adult_head_radius_max_mm)
+    q.warnings.push_back(fmt::format(
+        "femoral head radius {:.1f} mm lies outside the adult range {:g}-{:g} mm: check the "
+        "segmentation (a child's hip, or a sphere fitted to something else)",
+        q.head_radius_mm, adult_head_radius_min_mm, adult_head_radius_max_mm));
+  const double median = q.joint_space_mm[2];
+  if (median < adult_joint_space_min_mm || median > adult_joint_space_max_mm)
+    q.warnings.push_back(fmt::format(
+        "median joint space {:.2f} mm lies outside the adult range {:g}-{:g} mm: check the "
+        "segmentation (bones fused across the joint, or cartilage loss)",
+        median, adult_joint_space_min_mm, adult_joint_space_max_mm));
+  return q;
+}
+
+}  // namespace coxa
