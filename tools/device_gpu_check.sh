@@ -39,13 +39,13 @@ if [ -n "${COXA_CHECK_PREBUILT:-}" ]; then
   # The binaries' run path names this machine's CUDA folder (lib); the GPU image may keep its
   # libraries in lib64 or targets/: all three after the staged packages.
   export LD_LIBRARY_PATH=$LD_LIBRARY_PATH:/usr/local/cuda/lib64:/usr/local/cuda/lib:/usr/local/cuda/targets/x86_64-linux/lib
-  prebuilt="build/gpu/tests/coxa_unit_tests build/gpu/bench/coxa_bench_cuda_sweep build/gpu/coxa"
+  prebuilt="build/gpu/tests/coxa_gpu_tests build/gpu/bench/coxa_bench_cuda_sweep build/gpu/coxa"
   ls -la $prebuilt || exit 1
   ldd $prebuilt | grep "not found" && exit 1
 else
 cmake -S . -B build/gpu -DCMAKE_BUILD_TYPE=Release -DCOXA_WITH_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 \
   >"$OUT/configure.log" 2>&1 || { tail -40 "$OUT/configure.log"; exit 1; }
-cmake --build build/gpu -j16 --target coxa coxa_unit_tests coxa_bench_cuda_sweep >"$OUT/build.log" 2>&1 \
+cmake --build build/gpu -j16 --target coxa coxa_gpu_tests coxa_bench_cuda_sweep >"$OUT/build.log" 2>&1 \
   || { grep -E "error" -A3 "$OUT/build.log" | head -60; exit 1; }
 grep -E "registers|stack frame" "$OUT/build.log" | sort -u | head -6
 fi
@@ -57,9 +57,9 @@ cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >/tmp/kernels.sass 2>&1 && \
   gzip -c /tmp/kernels.sass >"$OUT/kernels.sass.gz"
 publish
 cd build/gpu
-./tests/coxa_unit_tests --gtest_filter='CudaSweep*:Backend*:SweepFormulation*:Sweep.CliRefuses*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
+./tests/coxa_gpu_tests --gtest_filter='CudaSweep*:Backend*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
 for variant in ${COXA_CHECK_VARIANTS:-}; do
-  COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_unit_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
+  COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_gpu_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
   echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
 done
 publish
@@ -91,7 +91,7 @@ for pair in ${COXA_CHECK_SANITIZE:-memcheck:12 racecheck:12 memcheck:10}; do
   cmd=${COXA_CHECK_SANITIZE_CMD:-}
   cmd=${cmd//%v/$variant}
   COXA_CUDA_KERNEL_VARIANT=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
-    --error-exitcode 9 ${cmd:-./tests/coxa_unit_tests --gtest_filter="${COXA_CHECK_SANITIZE_FILTER:-CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids}"} \
+    --error-exitcode 9 ${cmd:-./tests/coxa_gpu_tests --gtest_filter="${COXA_CHECK_SANITIZE_FILTER:-CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids}"} \
     >"$OUT/sanitizer_${tool}_$variant.log" 2>&1
   echo "compute-sanitizer $tool variant $variant: exit $? ($(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_${tool}_$variant.log") clean summaries)"
   tail -2 "$OUT/sanitizer_${tool}_$variant.log"
