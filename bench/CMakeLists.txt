@@ -7,6 +7,9 @@ target_link_libraries(coxa_bench_single_pose PRIVATE coxa_core benchmark::benchm
 
 add_executable(coxa_bench_prepare_ct bench_prepare_ct.cpp)
 target_link_libraries(coxa_bench_prepare_ct PRIVATE coxa_segmentation coxa_core benchmark::benchmark)
+target_compile_definitions(coxa_bench_prepare_ct PRIVATE COXA_BINARY="$<TARGET_FILE:coxa>"
+                                                         COXA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(coxa_bench_prepare_ct coxa)
 
 add_executable(coxa_bench_sweep bench_sweep.cpp)
 target_link_libraries(coxa_bench_sweep PRIVATE coxa_core benchmark::benchmark)

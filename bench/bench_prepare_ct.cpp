@@ -5,6 +5,9 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <string>
 #include <filesystem>
 
 #include "coxa/ct_io.hpp"
@@ -60,6 +63,58 @@ void BM_PrepareCt(benchmark::State& state) {
   state.counters["write_s"] = t_write;
   fs::remove_all(dir);
 }
+
+// The real clinical CT (docs/real-data.md, found through COXA_DATA_DIR) through the user's whole
+// path, coxa's own segmentation cutting pelvis and femur apart across the joint: as scanned
+// (512 x 512 x 163 at 3 mm), and interpolated along z to 250 slices (a real-size scan of the
+// same anatomy; the DICOM series written once, outside the timing).
+void BM_PrepareRealCt(benchmark::State& state) {
+  const char* env = std::getenv("COXA_DATA_DIR");
+  const fs::path data = env && *env ? fs::path(env) : fs::path(COXA_SOURCE_DIR) / ".." / "shared" / "data";
+  const fs::path series = data / "pelvic-reference-ct-002" / "dicom";
+  if (!fs::exists(series)) {
+    state.SkipWithError(("real data absent: set COXA_DATA_DIR to the folder holding " +
+                         series.filename().string()).c_str());
+    return;
+  }
+  coxa::CtImage real = coxa::read_ct(series);
+  const std::int64_t nz = state.range(0);
+  const fs::path dir = fs::temp_directory_path() / ("coxa-bench-real-" + std::to_string(nz));
+  fs::remove_all(dir);
+  if (nz != real.hu.geometry.dims[2]) {  // linear along z onto nz slices over the same extent
+    const auto& g = real.hu.geometry;
+    coxa::HuVolume out;
+    out.geometry = g;
+    out.geometry.dims[2] = nz;
+    out.geometry.spacing_mm.z() = g.spacing_mm.z() * static_cast<double>(g.dims[2] - 1) / static_cast<double>(nz - 1);
+    out.data.resize(static_cast<std::size_t>(out.geometry.voxel_count()));
+    const std::int64_t plane = g.dims[0] * g.dims[1];
+    for (std::int64_t k = 0; k < nz; ++k) {
+      const double z = static_cast<double>(k) * static_cast<double>(g.dims[2] - 1) / static_cast<double>(nz - 1);
+      const auto k0 = std::min<std::int64_t>(static_cast<std::int64_t>(z), g.dims[2] - 2);
+      const double t = z - static_cast<double>(k0);
+      for (std::int64_t v = 0; v < plane; ++v)
+        out.data[static_cast<std::size_t>(k * plane + v)] = static_cast<std::int16_t>(std::lround(
+            (1 - t) * real.hu.data[static_cast<std::size_t>(k0 * plane + v)] +
+            t * real.hu.data[static_cast<std::size_t>((k0 + 1) * plane + v)]));
+    }
+    real.hu = std::move(out);
+  }
+  coxa::write_dicom_series(real.hu, dir / "ct");
+  real = {};
+  const fs::path model = dir / "model.h5";
+  const std::string command = std::string("\"") + COXA_BINARY + "\" prepare " + (dir / "ct").string() +
+                              " --side right --quiet --out " + model.string();
+  for (auto _ : state) {
+    if (std::system(command.c_str()) != 0) {
+      state.SkipWithError("coxa prepare failed on the real CT");
+      break;
+    }
+  }
+  state.counters["voxels"] = static_cast<double>(512 * 512 * nz);
+  fs::remove_all(dir);
+}
+BENCHMARK(BM_PrepareRealCt)->Arg(163)->Arg(250)->Unit(benchmark::kSecond)->Iterations(1);
 
 BENCHMARK(BM_PrepareCt)
     ->Args({128, 112})
