@@ -6,6 +6,8 @@
 #include <numbers>
 #include <spdlog/spdlog.h>
 
+#include "coxa/error.hpp"
+#include "geometry/head_fit_ct.hpp"
 #include "segmentation/segmentation_detail.hpp"
 
 namespace coxa::seg {
@@ -55,6 +57,31 @@ void fill_head(const Context& ctx, const Grid& grid, const SphereCandidate& head
             frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
         if ((p - head.center).squaredNorm() < r2) labels[v] = femur;
       }
+}
+
+// The femoral head fitted to the CT's sub-voxel edges through `labels` (on `grid`), as
+// prepare_from_ct fits it; the check's sphere where that fit fails.
+SphereFit sub_voxel_head(const Context& ctx, const Grid& grid, const std::vector<std::uint8_t>& labels,
+                         const HeadCheck& check) {
+  LabelVolume whole;
+  whole.geometry = ctx.ct->geometry;
+  assign_buffer(whole.data, static_cast<std::size_t>(whole.geometry.voxel_count()));
+  const Grid all{{0, 0, 0}, whole.geometry.dims};
+  for (std::int64_t k = 0; k < grid.n[2]; ++k)
+    for (std::int64_t j = 0; j < grid.n[1]; ++j) {
+      const auto src = labels.begin() + static_cast<std::ptrdiff_t>(grid.index(0, j, k));
+      std::copy(src, src + grid.n[0],
+                whole.data.begin() + static_cast<std::ptrdiff_t>(
+                                         all.index(grid.lo[0], grid.lo[1] + j, grid.lo[2] + k)));
+    }
+  try {
+    return geometry::fit_femoral_head(whole, geometry::CtProbe(*ctx.ct, whole));
+  } catch (const InputError&) {
+    SphereFit fallback;
+    fallback.center_mm = check.center;
+    fallback.radius_mm = check.radius_mm;
+    return fallback;
+  }
 }
 
 // The LPS x sign of the patient's lateral side, from the femur itself where it is decisive: its
@@ -163,9 +190,11 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                            head_radius_min_mm, head_radius_max_mm, stats[f].voxels);
     for (const SphereCandidate& candidate : heads) {
       // The Hough sphere is good to a couple of millimetres; the head fitted to the femur the
-      // cut gives is better, so the cut is repeated around it until the two agree.
+      // cut gives is better, so the cut is repeated around it until the two agree (at most
+      // four rounds).
       SphereCandidate head = candidate;
-      for (int round = 0; round < 3; ++round) {
+      constexpr double settle_mm = 0.5;  // settled: the fit moves less than this
+      for (int round = 0; round < 4; ++round) {
         JointCut cut = cut_across_joint(ctx, sub, component, filled, head, lateral_x);
         if (!cut.ok) {
           at.why = cut.why;
@@ -186,11 +215,15 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                                head.radius_mm, at.head.why);
           break;
         }
-        const double moved_mm = (at.head.center - head.center).norm(),
-                     grew_mm = std::abs(at.head.radius_mm - head.radius_mm);
+        // Where the fit moves to: the head as prepare_from_ct will fit it, on the CT's
+        // sub-voxel edges along rays through the cut's femur (the check's fit to voxel centres
+        // lies half a voxel inside the surface, and following it would shrink the sphere).
+        const SphereFit edges = sub_voxel_head(ctx, sub, cut.labels, at.head);
+        const double moved_mm = (edges.center_mm - head.center).norm(),
+                     grew_mm = std::abs(edges.radius_mm - head.radius_mm);
         const double closed_mm2 = (1.0 - cut.open_fraction) * cut.cut_area_mm2,
                      hemisphere_mm2 = 2.0 * std::numbers::pi * head.radius_mm * head.radius_mm;
-        if (moved_mm <= 1.0 && grew_mm <= 1.0 && cut.open_fraction < min_open_fraction &&
+        if (moved_mm <= settle_mm && grew_mm <= settle_mm && cut.open_fraction < min_open_fraction &&
             closed_mm2 > max_closed_share * hemisphere_mm2) {
           at.why = fmt::format("the cut around the sphere at ({:.0f}, {:.0f}, {:.0f}) mm, radius "
                                "{:.1f} mm, runs through bone: {:.0f} mm^2 of it ({:.0f} %) show no "
@@ -201,7 +234,7 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                                100 * max_closed_share);
           break;
         }
-        if (moved_mm <= 1.0 && grew_mm <= 1.0) {
+        if (moved_mm <= settle_mm && grew_mm <= settle_mm) {
           at.ok = true;
           at.grid = sub;
           at.labels = std::move(cut.labels);
@@ -215,8 +248,8 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                                at.head.radius_mm, head.radius_mm, moved_mm);
           break;
         }
-        head.center = at.head.center;
-        head.radius_mm = at.head.radius_mm;
+        head.center = edges.center_mm;
+        head.radius_mm = edges.radius_mm;
         at.why = "the cut and the femoral head fitted to it did not settle";
       }
     }
