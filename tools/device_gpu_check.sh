@@ -21,7 +21,8 @@ mkdir -p "$RESULT" "$OUT"
 publish() { tar -czf "$RESULT/all.tar.gz.tmp" -C "$OUT" . && mv "$RESULT/all.tar.gz.tmp" "$RESULT/all.tar.gz"; }
 for f in .device/debs/*.deb; do dpkg -x "$f" /opt/coxa-deps; done
 export CMAKE_PREFIX_PATH=/opt/coxa-deps/usr
-export LD_LIBRARY_PATH=/opt/coxa-deps/usr/lib/x86_64-linux-gnu${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+# Debian installs ITK's libraries in /usr/lib itself, the rest in the multiarch folder.
+export LD_LIBRARY_PATH=/opt/coxa-deps/usr/lib/x86_64-linux-gnu:/opt/coxa-deps/usr/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,driver_version --format=csv | tee "$OUT/gpu.txt"
 lscpu | grep -E "Model name|^CPU\(s\)" | tee -a "$OUT/gpu.txt"
 t0=$(date +%s)
