@@ -15,7 +15,8 @@ inline constexpr double centre_edge_hole_deg = 5.0;
 
 // In the plane spanned by superior (z) and `toward`, the last angle from vertical toward
 // `toward` up to which the head stays covered (covered(direction) >= 0, holes narrower than
-// centre_edge_hole_deg bridged); negative when the edge lies on the other side of vertical.
+// centre_edge_hole_deg bridged beyond vertical); negative when vertical is not covered: then
+// the first covered angle on the other side (a dysplastic hip's negative centre-edge angle).
 // A template so the covered test inlines in hot loops.
 template <typename Covered>
 double centre_edge_angle(const Covered& covered, const Eigen::Vector3d& toward) {
@@ -24,18 +25,12 @@ double centre_edge_angle(const Covered& covered, const Eigen::Vector3d& toward) 
     return Eigen::Vector3d(std::sin(a) * toward + std::cos(a) * Eigen::Vector3d::UnitZ());
   };
   constexpr double step = centre_edge_step_deg;
-  // Covered within a hole's width of vertical: scan outward, bridging holes.
-  double first = 1e9;
-  for (double a = -centre_edge_hole_deg; a <= centre_edge_hole_deg; a += step)
-    if (covered(dir(a)) >= 0) {
-      first = a;
-      break;
-    }
-  if (first <= centre_edge_hole_deg) {
-    double last = std::max(first, 0.0);
-    for (double a = last + step; a <= 120.0 && a - last < centre_edge_hole_deg; a += step)
+  // Covered at vertical: scan outward, bridging holes; the edge is the last covered angle.
+  if (covered(dir(0.0)) >= 0) {
+    double last = 0.0;
+    for (double a = step; a <= 120.0 && a - last < centre_edge_hole_deg; a += step)
       if (covered(dir(a)) >= 0) last = a;
-    return first > 0 && last == first ? first : last;
+    return last;
   }
   for (double a = -step; a >= -90.0; a -= step)
     if (covered(dir(a)) >= 0) return a;

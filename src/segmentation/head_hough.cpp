@@ -30,10 +30,13 @@ constexpr std::size_t peaks_refined = 40;   // Hough peaks refined and ranked by
 // A bone edge: cortex (several hundred HU above soft tissue) reached within a few millimetres;
 // trabecular texture and noise stay below it mostly, and what passes spreads its votes.
 constexpr double edge_gradient_min_hu_per_mm = 60.0;
-// The head's surface along a ray: a fall of at least this over 2 mm going outward.
-constexpr double edge_drop_min_hu = 100.0;
+// The head's surface along a ray: a fall of at least this going outward.
+constexpr double edge_drop_min_hu = 50.0;  // over 1 mm
 constexpr double ray_from_mm = head_radius_min_mm - 2, ray_to_mm = head_radius_max_mm + 4,
                  ray_step_mm = 0.25;
+// The fall is measured over +-0.5 mm: a wider base straddles a joint space of 1.5 mm and
+// cancels the head's own edge against the socket's.
+constexpr double ray_half_base_mm = 0.5;
 
 // HU gradient (HU/mm, LPS) at CT voxel (i, j, k) by central differences, clamped at the border.
 Eigen::Vector3d gradient_lps(const HuVolume& ct, std::int64_t i, std::int64_t j, std::int64_t k) {
@@ -268,7 +271,8 @@ std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid
       drops.clear();
       double max_drop = 0;
       for (double rr = ray_from_mm; rr <= ray_to_mm; rr += ray_step_mm) {
-        drops.push_back(sample_hu(ct, c + (rr - 1.0) * d) - sample_hu(ct, c + (rr + 1.0) * d));
+        drops.push_back(sample_hu(ct, c + (rr - ray_half_base_mm) * d) -
+                        sample_hu(ct, c + (rr + ray_half_base_mm) * d));
         max_drop = std::max(max_drop, drops.back());
       }
       if (max_drop < edge_drop_min_hu) continue;

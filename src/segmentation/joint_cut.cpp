@@ -228,7 +228,7 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
           }
         }
   });
-  const std::vector<float> valley = dark_sheetness(hu, iso.n, iso.h, sheet_scales_mm);
+  const std::vector<float> valley = dark_sheetness(hu, iso.n, iso.h, sheet_scales_mm, ctx.threads);
 
   // Nodes: the band's voxels. Intensity scale: the 90th percentile of the band's HU (cortex).
   std::vector<std::int32_t> node(count, -1);
@@ -237,7 +237,7 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
   for (std::size_t v = 0; v < count; ++v)
     if (role[v] == band) {
       node[v] = nodes++;
-      band_hu.push_back(hu[v]);
+      band_hu.push_back(std::min(hu[v], 1600.0f));  // metal does not set the scale
     }
   if (nodes == 0) {
     cut.why = "no bone around the head";
@@ -253,7 +253,7 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
   // plate's darkest surface rather than anywhere in the width the Hessian sees.
   const double face_mm2 = iso.h * iso.h;
   const auto capacity = [&](std::size_t a, std::size_t b) {
-    const double bone = std::clamp(0.5 * (hu[a] + hu[b]) / hu_ref, 0.0, 1.0);
+    const double bone = std::clamp(0.5 * (std::min(hu[a], 1600.0f) + std::min(hu[b], 1600.0f)) / hu_ref, 0.0, 1.0);
     const double open = std::min(valley[a], valley[b]);
     return static_cast<float>(face_mm2 *
                               (capacity_floor + (0.25 + 0.75 * bone) * (1.0 - 0.9 * open)));
@@ -327,7 +327,7 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
     const auto side_of = [&](std::size_t u) -> int {  // 2 femur, 1 pelvis, 0 neither
       if (node[u] >= 0) {
         const auto tree = color[static_cast<std::size_t>(node[u])];
-        return tree == boost::black_color ? 2 : tree == boost::white_color ? 1 : 0;
+        return tree == boost::black_color ? 2 : 1;
       }
       return role[u] == seed_femur || role[u] == outer_femur ? 2 : role[u] == outer_pelvis ? 1 : 0;
     };
@@ -380,10 +380,12 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
         const std::int32_t n = node[iso.index(a, b, cc)];
         if (n < 0) continue;
         const auto tree = color[static_cast<std::size_t>(n)];
+        // The source side of the minimum cut is the source's search tree; every other node
+        // (the sink's tree and the free ones) lies on the sink side.
         if (tree == boost::black_color) {
           cut.labels[v] = femur;
           ++cut_femur;
-        } else if (tree == boost::white_color) {
+        } else {
           cut.labels[v] = pelvis;
           ++cut_pelvis;
         }

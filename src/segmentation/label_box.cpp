@@ -22,6 +22,9 @@ constexpr double lowest_tolerance_mm = 25;  // femur candidates reach this close
 // an open joint space (osteophytes, noise): little area however little of it is open.
 constexpr double min_open_fraction = 0.5;
 constexpr double max_closed_share = 0.1;  // of the head's hemisphere, for bridges
+// The settling rounds refine the Hough sphere; one that wanders farther than this from it
+// (toward the socket, across a narrow joint) has lost the head it started from.
+constexpr double max_drift_mm = 4.0;
 
 // Labels only bone, plus each label's own cavities (not those the two enclose together, such as
 // a joint space closed off at the rim).
@@ -172,9 +175,20 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
     }
   }
   labels = {};
-  // 2. The threshold joins them: cut a femur candidate's component across the joint space.
-  for (std::size_t t = 0; t < std::min<std::size_t>(femurs.size(), 2); ++t) {
-    const std::size_t f = femurs[t];
+  // 2. The threshold joins them: cut a femur candidate's component across the joint space,
+  // the largest first (a component joining pelvis and femur, or both hips, is large; the small
+  // ones reaching as low are fragments of the shaft or of the couch).
+  std::vector<std::size_t> joined = femurs;
+  std::stable_sort(joined.begin(), joined.end(),
+                   [&](std::size_t a, std::size_t b) { return stats[a].voxels > stats[b].voxels; });
+  // Why the cut failed, for the message: that of the best-ranked (most spherical) head tried.
+  std::string first_why;
+  const auto remember = [&](const std::string& why) {
+    at.why = why;
+    if (first_why.empty()) first_why = why;
+  };
+  for (std::size_t t = 0; t < std::min<std::size_t>(joined.size(), 3); ++t) {
+    const std::size_t f = joined[t];
     std::vector<std::uint8_t> value(comps.count, 0);
     value[f] = 1;
     const Grid sub = grid.sub(stats[f].first, stats[f].last, {1, 1, 1});
@@ -197,7 +211,7 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
       for (int round = 0; round < 4; ++round) {
         JointCut cut = cut_across_joint(ctx, sub, component, filled, head, lateral_x);
         if (!cut.ok) {
-          at.why = cut.why;
+          remember(cut.why);
           break;
         }
         grow_labels(ctx, sub, filled, cut.labels);
@@ -209,10 +223,10 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                       round + 1, stats[f].voxels, head.radius_mm, head.center.x(), head.center.y(),
                       head.center.z(), at.head.ok ? at.head.summary : at.head.why);
         if (!at.head.ok) {
-          at.why = fmt::format("the cut across the joint of the sphere at ({:.0f}, {:.0f}, {:.0f}) "
+          remember(fmt::format("the cut across the joint of the sphere at ({:.0f}, {:.0f}, {:.0f}) "
                                "mm, radius {:.1f} mm, gave no femoral head: {}",
                                head.center.x(), head.center.y(), head.center.z(),
-                               head.radius_mm, at.head.why);
+                               head.radius_mm, at.head.why));
           break;
         }
         // Where the fit moves to: the head as prepare_from_ct will fit it, on the CT's
@@ -225,13 +239,13 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
                      hemisphere_mm2 = 2.0 * std::numbers::pi * head.radius_mm * head.radius_mm;
         if (moved_mm <= settle_mm && grew_mm <= settle_mm && cut.open_fraction < min_open_fraction &&
             closed_mm2 > max_closed_share * hemisphere_mm2) {
-          at.why = fmt::format("the cut around the sphere at ({:.0f}, {:.0f}, {:.0f}) mm, radius "
+          remember(fmt::format("the cut around the sphere at ({:.0f}, {:.0f}, {:.0f}) mm, radius "
                                "{:.1f} mm, runs through bone: {:.0f} mm^2 of it ({:.0f} %) show no "
                                "joint space, expected a joint space over at least {:.0f} % of the "
                                "cut or bone bridges of under {:.0f} % of the head's hemisphere",
                                head.center.x(), head.center.y(), head.center.z(), head.radius_mm,
                                closed_mm2, 100 * (1.0 - cut.open_fraction), 100 * min_open_fraction,
-                               100 * max_closed_share);
+                               100 * max_closed_share));
           break;
         }
         if (moved_mm <= settle_mm && grew_mm <= settle_mm) {
@@ -242,18 +256,21 @@ Attempt label_box(const Context& ctx, const BoneBox& box) {
           at.cut_r_out_mm = cut.r_out_mm;
           return at;
         }
-        if (moved_mm > 8.0 || grew_mm > 4.0) {
-          at.why = fmt::format("the femur's rounded surface (radius {:.1f} mm) is not the sphere "
+        const double drifted_mm = (edges.center_mm - candidate.center).norm(),
+                     changed_mm = std::abs(edges.radius_mm - candidate.radius_mm);
+        if (moved_mm > 8.0 || grew_mm > 4.0 || drifted_mm > max_drift_mm || changed_mm > max_drift_mm) {
+          remember(fmt::format("the femur's rounded surface (radius {:.1f} mm) is not the sphere "
                                "the cut was placed around (radius {:.1f} mm, {:.1f} mm away)",
-                               at.head.radius_mm, head.radius_mm, moved_mm);
+                               at.head.radius_mm, head.radius_mm, moved_mm));
           break;
         }
         head.center = edges.center_mm;
         head.radius_mm = edges.radius_mm;
-        at.why = "the cut and the femoral head fitted to it did not settle";
+        remember("the cut and the femoral head fitted to it did not settle");
       }
     }
   }
+  if (!first_why.empty()) at.why = first_why;
   if (at.why.empty()) at.why = "no split into a femur and a pelvis";
   return at;
 }

@@ -218,7 +218,7 @@ std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid
 // i + n0 (j + n1 k)): high inside a dark sheet between two bright ones, such as a joint space
 // (sheetness.cpp, ITK's Hessian).
 std::vector<float> dark_sheetness(const std::vector<float>& hu, const Index3& n, double spacing_mm,
-                                  const std::vector<double>& sigmas_mm);
+                                  const std::vector<double>& sigmas_mm, int threads);
 
 struct JointCut {
   bool ok = false;

@@ -42,9 +42,14 @@ Image::Pointer to_itk(const std::vector<float>& values, const Index3& n, double 
 }  // namespace
 
 std::vector<float> dark_sheetness(const std::vector<float>& hu, const Index3& n, double spacing_mm,
-                                  const std::vector<double>& sigmas_mm) {
+                                  const std::vector<double>& sigmas_mm, int threads) {
   constexpr double alpha = 0.5, beta = 0.5, c = 0.5;
-  const Image::Pointer image = to_itk(hu, n, spacing_mm);
+  // Clamped to the range of bone and soft tissue: metal (a screw, a nail, thousands of HU)
+  // would dominate the Hessian's mean strength, the noise term's yardstick, and weaken the
+  // sheetness everywhere else.
+  std::vector<float> clamped(hu.size());
+  for (std::size_t v = 0; v < hu.size(); ++v) clamped[v] = std::clamp(hu[v], -200.0f, 1600.0f);
+  const Image::Pointer image = to_itk(clamped, n, spacing_mm);
   std::vector<float> best(hu.size(), 0.0f);
   std::vector<float> sheet(hu.size()), strength(hu.size());
   for (double sigma : sigmas_mm) {
@@ -53,6 +58,7 @@ std::vector<float> dark_sheetness(const std::vector<float>& hu, const Index3& n,
     filter->SetInput(image);
     filter->SetSigma(sigma);
     filter->SetNormalizeAcrossScale(true);
+    filter->SetNumberOfWorkUnits(static_cast<itk::ThreadIdType>(std::max(1, threads)));
     filter->Update();
     itk::ImageRegionConstIterator<Hessian::OutputImageType> it(
         filter->GetOutput(), filter->GetOutput()->GetLargestPossibleRegion());

@@ -24,7 +24,7 @@ double dice(const LabelVolume& a, const LabelVolume& b, std::uint8_t label) {
 }
 
 struct Case {
-  double slice_mm, joint_space_mm, lce_deg;
+  double slice_mm, joint_space_mm, lce_deg, head_radius_mm;
 };
 
 class ThickSlices : public ::testing::TestWithParam<Case> {};
@@ -38,6 +38,7 @@ TEST_P(ThickSlices, TheCutFollowsTheTruthAndTheModelMeasuresThePhantom) {
   spec.nz = static_cast<std::int64_t>(std::ceil(110.0 / c.slice_mm));
   spec.joint_space_mm = c.joint_space_mm;
   spec.lce_deg = c.lce_deg;
+  spec.head_radius_mm = c.head_radius_mm;
   PhantomTruth truth;
   const HuVolume ct = make_phantom(spec, &truth);
   const LabelVolume expected = make_phantom_labels(spec);
@@ -52,11 +53,14 @@ TEST_P(ThickSlices, TheCutFollowsTheTruthAndTheModelMeasuresThePhantom) {
   EXPECT_NEAR(model.head_radius_mm, truth.head_radius_mm, 1.0);
   EXPECT_NEAR((model.hip_to_patient.block<3, 1>(0, 3) - truth.head_center_lps).norm(), 0.0, 1.5);
   EXPECT_NEAR(model.coverage->lce_deg, truth.lce_deg, 4.0);
+  EXPECT_GT(model.coverage->ace_deg, 0.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Phantom, ThickSlices,
-                         ::testing::Values(Case{3.0, 2.0, 25.0}, Case{3.0, 1.5, 10.0},
-                                           Case{2.0, 1.5, 35.0}));
+                         // Head radii that put the narrow joint at different slice phases.
+                         ::testing::Values(Case{3.0, 2.0, 25.0, 24.0}, Case{3.0, 1.5, 10.0, 24.0},
+                                           Case{2.0, 1.5, 35.0, 24.0}, Case{3.0, 1.5, 25.0, 21.0},
+                                           Case{3.0, 1.5, 25.0, 22.0}, Case{3.0, 2.0, 25.0, 27.5}));
 
 }  // namespace
 }  // namespace coxa
