@@ -5,7 +5,9 @@
 // acetabulum are concentric spheres, so both vote for one point; the shafts, the vertebral
 // bodies and the pelvic ring are cylinders or flat, and spread their votes along lines and
 // sheets. No hole filling is needed: a head whose trabecular interior falls below the bone
-// threshold still has its cortex and the socket around it.
+// threshold still has its cortex and the socket around it. The votes are cast by
+// sphere_votes.cpp, which the pelvis/femur split shares; which edges vote, the cells and radii
+// and the tests of the peaks are this search's.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -37,29 +39,19 @@ constexpr int roof_directions = 400;  // on the whole sphere; about 60 fall in t
 // vertebral body's sparser bone have far less.
 constexpr double inner_radius_mm = 15, inner_step_mm = 1.5;
 
-// Votes on a grid of bins aligned with LPS, covering the volume's LPS bounding box.
-struct Accumulator {
-  Eigen::Vector3d lo{0, 0, 0};
-  std::array<std::int64_t, 3> n{0, 0, 0};
-  std::vector<float> votes;
+// The acetabular roof test's directions: the whole sphere's, those in the cone taken.
+const std::vector<Eigen::Vector3d>& roof_test_directions() {
+  static const std::vector<Eigen::Vector3d> directions = fibonacci_directions(roof_directions);
+  return directions;
+}
 
-  std::int64_t index(std::int64_t a, std::int64_t b, std::int64_t c) const {
-    return a + n[0] * (b + n[1] * c);
-  }
-  void add(const Eigen::Vector3d& p) {
-    const Eigen::Vector3d q = (p - lo) / bin_mm;
-    const auto a = static_cast<std::int64_t>(std::floor(q.x()));
-    const auto b = static_cast<std::int64_t>(std::floor(q.y()));
-    const auto c = static_cast<std::int64_t>(std::floor(q.z()));
-    if (a < 0 || b < 0 || c < 0 || a >= n[0] || b >= n[1] || c >= n[2]) return;
-    votes[static_cast<std::size_t>(index(a, b, c))] += 1.0f;
-  }
-  Eigen::Vector3d centre(double a, double b, double c) const {
-    return lo + bin_mm * Eigen::Vector3d(a + 0.5, b + 0.5, c + 0.5);
-  }
-};
+}  // namespace
 
-Accumulator make_accumulator(const VolumeGeometry& g) {
+std::vector<SphereVotePeak> sphere_vote_peaks(const Context& ctx,
+                                              const std::vector<std::uint8_t>& mask) {
+  const HuVolume& ct = *ctx.ct;
+  const VolumeGeometry& g = ct.geometry;
+  // The cells cover the volume's LPS bounding box (its corner voxels' centres).
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = -lo;
   for (int c = 0; c < 8; ++c) {
@@ -70,119 +62,43 @@ Accumulator make_accumulator(const VolumeGeometry& g) {
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);
   }
-  Accumulator acc;
-  acc.lo = lo;
-  for (int a = 0; a < 3; ++a)
-    acc.n[static_cast<std::size_t>(a)] =
-        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil((hi[a] - lo[a]) / bin_mm)) + 1);
-  acc.votes.assign(static_cast<std::size_t>(acc.n[0] * acc.n[1] * acc.n[2]), 0.0f);
-  return acc;
-}
+  // All radii in one bin: a head's size need not be told here.
+  SphereVotes by_curvature(VoteGrid::covering(lo, hi, bin_mm, 0),
+                           {radius_min_mm, radius_max_mm, radius_step_mm});
+  for_each_edge_point(ct, Grid{{0, 0, 0}, g.dims}, mask,
+                      {GradientStencil::sobel, min_gradient_hu_per_mm, true},
+                      [&](const Eigen::Vector3d& p, const Eigen::Vector3d& into_bone) {
+                        by_curvature.cast(p, into_bone);
+                      });
+  // One head and its socket: the convex and the concave votes count together (vote counts,
+  // exact in float, so the order of the sums does not matter).
+  const VoteGrid& grid = by_curvature.grid;
+  std::vector<float> votes = std::move(by_curvature.convex[0]);
+  for (std::size_t v = 0; v < votes.size(); ++v) votes[v] += by_curvature.concave[0][v];
+  // A centre's votes straddle bins.
+  const std::vector<float> smooth = box_sum_3x3x3(votes, grid.cells.n);
 
-// 3 x 3 x 3 box sum: a centre's votes straddle bins.
-std::vector<float> box_sum(const Accumulator& acc) {
-  std::vector<float> out(acc.votes.size(), 0.0f), tmp(acc.votes.size(), 0.0f);
-  const std::vector<float>* src = &acc.votes;
-  std::vector<float>* dst = &tmp;
-  const std::array<std::int64_t, 3> stride{1, acc.n[0], acc.n[0] * acc.n[1]};
-  for (int axis = 0; axis < 3; ++axis) {
-    const std::int64_t len = acc.n[static_cast<std::size_t>(axis)];
-    const std::int64_t s = stride[static_cast<std::size_t>(axis)];
-    for (std::size_t v = 0; v < src->size(); ++v) {
-      const std::int64_t pos = (static_cast<std::int64_t>(v) / s) % len;
-      float sum = (*src)[v];
-      if (pos > 0) sum += (*src)[v - static_cast<std::size_t>(s)];
-      if (pos + 1 < len) sum += (*src)[v + static_cast<std::size_t>(s)];
-      (*dst)[v] = sum;
-    }
-    src = dst;
-    dst = dst == &tmp ? &out : &tmp;
-  }
-  return *src;
-}
-
-}  // namespace
-
-std::vector<SphereVotePeak> sphere_vote_peaks(const Context& ctx,
-                                              const std::vector<std::uint8_t>& mask) {
-  const HuVolume& ct = *ctx.ct;
-  const VolumeGeometry& g = ct.geometry;
-  const Grid grid{{0, 0, 0}, g.dims};
-  Accumulator acc = make_accumulator(g);
-  const Eigen::Vector3d s = g.spacing_mm;
-  const std::array<std::int64_t, 3> stride{1, g.dims[0], g.dims[0] * g.dims[1]};
-  std::vector<double> radii;
-  for (double r = radius_min_mm; r <= radius_max_mm + 1e-9; r += radius_step_mm) radii.push_back(r);
-
-  for (std::int64_t k = 1; k + 1 < g.dims[2]; ++k)
-    for (std::int64_t j = 1; j + 1 < g.dims[1]; ++j)
-      for (std::int64_t i = 1; i + 1 < g.dims[0]; ++i) {
-        const auto v = static_cast<std::int64_t>(grid.index(i, j, k));
-        if (!mask[static_cast<std::size_t>(v)]) continue;
-        bool boundary = false;
-        for (int a = 0; a < 3 && !boundary; ++a) {
-          const std::int64_t st = stride[static_cast<std::size_t>(a)];
-          boundary = !mask[static_cast<std::size_t>(v - st)] || !mask[static_cast<std::size_t>(v + st)];
-        }
-        if (!boundary) continue;
-        // Sobel: the difference across the voxel, averaged over the 3 x 3 neighbours around
-        // that axis (weights 1 2 1), so noise and the slices' steps turn the direction less.
-        Eigen::Vector3d grad_index = Eigen::Vector3d::Zero();  // HU per mm along the index axes
-        for (int a = 0; a < 3; ++a) {
-          const int b = (a + 1) % 3, c = (a + 2) % 3;
-          const std::int64_t sa = stride[static_cast<std::size_t>(a)];
-          const std::int64_t sb = stride[static_cast<std::size_t>(b)], sc = stride[static_cast<std::size_t>(c)];
-          double diff = 0;
-          for (int db = -1; db <= 1; ++db)
-            for (int dc = -1; dc <= 1; ++dc) {
-              const double w = (db == 0 ? 2.0 : 1.0) * (dc == 0 ? 2.0 : 1.0);
-              const std::int64_t o = v + db * sb + dc * sc;
-              diff += w * (static_cast<double>(ct.data[static_cast<std::size_t>(o + sa)]) -
-                           static_cast<double>(ct.data[static_cast<std::size_t>(o - sa)]));
-            }
-          grad_index[a] = diff / (16.0 * 2.0 * s[a]);
-        }
-        const Eigen::Vector3d grad = g.direction * grad_index;  // into the bone
-        const double norm = grad.norm();
-        if (!(norm >= min_gradient_hu_per_mm)) continue;
-        const Eigen::Vector3d u = grad / norm;
-        const Eigen::Vector3d p = g.to_lps(Eigen::Vector3d(static_cast<double>(i),
-                                                           static_cast<double>(j),
-                                                           static_cast<double>(k)));
-        for (double r : radii) {
-          acc.add(p + r * u);
-          acc.add(p - r * u);
-        }
-      }
-
-  const std::vector<float> smooth = box_sum(acc);
   const float top = *std::max_element(smooth.begin(), smooth.end());
   std::vector<SphereVotePeak> peaks;
   if (!(top > 0)) return peaks;
-  for (std::int64_t c = 1; c + 1 < acc.n[2]; ++c)
-    for (std::int64_t b = 1; b + 1 < acc.n[1]; ++b)
-      for (std::int64_t a = 1; a + 1 < acc.n[0]; ++a) {
-        const std::int64_t v = acc.index(a, b, c);
-        const float here = smooth[static_cast<std::size_t>(v)];
-        if (here < peak_floor * top) continue;
-        bool is_max = true;
-        Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-        double weight = 0;
-        for (int dc = -1; dc <= 1 && is_max; ++dc)
-          for (int db = -1; db <= 1 && is_max; ++db)
-            for (int da = -1; da <= 1 && is_max; ++da) {
-              const std::int64_t w = acc.index(a + da, b + db, c + dc);
-              const float there = smooth[static_cast<std::size_t>(w)];
-              // Ties go to the lower index, so a plateau gives one peak.
-              if (there > here || (there == here && w < v)) is_max = false;
-              const double raw = acc.votes[static_cast<std::size_t>(w)];
-              weighted += raw * acc.centre(static_cast<double>(a + da), static_cast<double>(b + db),
-                                           static_cast<double>(c + dc));
-              weight += raw;
-            }
-        if (!is_max || !(weight > 0)) continue;
-        peaks.push_back({weighted / weight, static_cast<double>(here)});
-      }
+  // Ties go to the lower index, so a plateau gives one peak.
+  for (const Index3& peak : local_maxima(smooth, grid.cells.n, peak_floor * top,
+                                         PlateauRule::lowest_index)) {
+    // The centre: the raw votes' mean position over the peak's 3 x 3 x 3 cells.
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    double weight = 0;
+    for (int dc = -1; dc <= 1; ++dc)
+      for (int db = -1; db <= 1; ++db)
+        for (int da = -1; da <= 1; ++da) {
+          const Index3 cell{peak[0] + da, peak[1] + db, peak[2] + dc};
+          const double raw = votes[grid.cells.index(cell[0], cell[1], cell[2])];
+          weighted += raw * grid.centre_of(cell);
+          weight += raw;
+        }
+    if (!(weight > 0)) continue;
+    const float here = smooth[grid.cells.index(peak[0], peak[1], peak[2])];
+    peaks.push_back({weighted / weight, static_cast<double>(here)});
+  }
   std::sort(peaks.begin(), peaks.end(),
             [](const SphereVotePeak& x, const SphereVotePeak& y) { return x.votes > y.votes; });
   std::vector<SphereVotePeak> kept;
@@ -199,12 +115,8 @@ std::vector<SphereVotePeak> sphere_vote_peaks(const Context& ctx,
 double acetabular_roof_fraction(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& c) {
   const double cos_cone = std::cos(deg_to_rad(roof_cone_deg));
   int in_cone = 0, covered = 0;
-  for (int i = 0; i < roof_directions; ++i) {
-    // Fibonacci sphere: near-uniform directions.
-    const double z = 1.0 - 2.0 * (i + 0.5) / roof_directions;
-    if (z < cos_cone) continue;
-    const double rho = std::sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
-    const Eigen::Vector3d d(rho * std::cos(phi), rho * std::sin(phi), z);
+  for (const Eigen::Vector3d& d : roof_test_directions()) {
+    if (d.z() < cos_cone) continue;
     ++in_cone;
     bool hit = false;
     for (double r = roof_from_mm; r <= roof_to_mm && !hit; r += 1.0)

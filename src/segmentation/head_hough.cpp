@@ -10,11 +10,16 @@
 // bladder or a vessel is only convex; a cylinder (the femoral shaft) smears its votes along a
 // line. The score is the geometric mean of the two accumulators, and a centre must lie inside
 // the component's bone (with its marrow filled): a femoral head centre is in bone.
+//
+// The votes are cast by sphere_votes.cpp, which the pelvic landmark search shares; which edges
+// vote, the cells and radii, the score, the bone test, the refinement and the ranking are the
+// split's.
 #include <spdlog/spdlog.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "coxa/geometry.hpp"
 #include "segmentation/segmentation_detail.hpp"
@@ -23,8 +28,9 @@ namespace coxa::seg {
 
 namespace {
 
-constexpr double cell_mm = 2.0;       // accumulator cell
-constexpr double radius_bin_mm = 2.0;  // accumulator radius bin
+constexpr double cell_mm = 2.0;        // vote cell
+constexpr double radius_step_mm = 1.0;  // the radii voted for, head_radius_min_mm to _max_mm
+constexpr double radius_bin_mm = 2.0;   // votes kept apart per radius bin
 constexpr double min_separation_mm = 10.0;  // distinct candidates lie at least this far apart
 constexpr std::size_t peaks_refined = 40;   // Hough peaks refined and ranked by sphericity
 // A bone edge: cortex (several hundred HU above soft tissue) reached within a few millimetres;
@@ -35,77 +41,11 @@ constexpr double edge_drop_min_hu = 100.0;
 constexpr double ray_from_mm = head_radius_min_mm - 2, ray_to_mm = head_radius_max_mm + 4,
                  ray_step_mm = 0.25;
 
-// HU gradient (HU/mm, LPS) at CT voxel (i, j, k) by central differences, clamped at the border.
-Eigen::Vector3d gradient_lps(const HuVolume& ct, std::int64_t i, std::int64_t j, std::int64_t k) {
-  const VolumeGeometry& g = ct.geometry;
-  const std::int64_t at[3] = {i, j, k};
-  Eigen::Vector3d d_index;
-  for (int a = 0; a < 3; ++a) {
-    std::int64_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
-    lo[a] = std::max<std::int64_t>(0, at[a] - 1);
-    hi[a] = std::min<std::int64_t>(g.dims[static_cast<std::size_t>(a)] - 1, at[a] + 1);
-    const double span = static_cast<double>(hi[a] - lo[a]) * g.spacing_mm[a];
-    d_index[a] = span > 0 ? (ct.at(hi[0], hi[1], hi[2]) - ct.at(lo[0], lo[1], lo[2])) / span : 0.0;
-  }
-  // d_index holds dHU/d(mm along each image axis); the axes are the direction's columns.
-  return g.direction * d_index;
-}
-
-struct Accumulator {
-  Eigen::Vector3d origin;  // LPS of cell (0, 0, 0)'s corner
-  Index3 n{0, 0, 0};
-  std::size_t index(std::int64_t a, std::int64_t b, std::int64_t c) const {
-    return static_cast<std::size_t>(a + n[0] * (b + n[1] * c));
-  }
-  void vote(std::vector<float>& acc, const Eigen::Vector3d& p) {
-    const Eigen::Vector3d x = (p - origin) / cell_mm;
-    const auto a = static_cast<std::int64_t>(std::floor(x.x())),
-               b = static_cast<std::int64_t>(std::floor(x.y())),
-               c = static_cast<std::int64_t>(std::floor(x.z()));
-    if (a < 0 || b < 0 || c < 0 || a >= n[0] || b >= n[1] || c >= n[2]) return;
-    acc[index(a, b, c)] += 1.0f;
-  }
-  Eigen::Vector3d centre_of(std::int64_t a, std::int64_t b, std::int64_t c) const {
-    return origin + cell_mm * Eigen::Vector3d(a + 0.5, b + 0.5, c + 0.5);
-  }
-};
-
-// 3 x 3 x 3 box sum: a centre between cells still scores its full vote.
-std::vector<float> box_sum(const std::vector<float>& in, const Index3& n) {
-  std::vector<float> a(in.size()), b(in.size());
-  const std::int64_t stride[3] = {1, n[0], n[0] * n[1]};
-  const std::vector<float>* src = &in;
-  std::vector<float>* dst = &a;
-  for (int axis = 0; axis < 3; ++axis) {
-    for (std::int64_t c = 0; c < n[2]; ++c)
-      for (std::int64_t bb = 0; bb < n[1]; ++bb)
-        for (std::int64_t aa = 0; aa < n[0]; ++aa) {
-          const std::int64_t at[3] = {aa, bb, c};
-          const std::int64_t v = aa + n[0] * (bb + n[1] * c);
-          float s = (*src)[static_cast<std::size_t>(v)];
-          if (at[axis] > 0) s += (*src)[static_cast<std::size_t>(v - stride[axis])];
-          if (at[axis] + 1 < n[axis]) s += (*src)[static_cast<std::size_t>(v + stride[axis])];
-          (*dst)[static_cast<std::size_t>(v)] = s;
-        }
-    src = dst;
-    dst = dst == &a ? &b : &a;
-  }
-  return *src;
-}
-
-// About 600 directions spread evenly over the sphere (a Fibonacci lattice).
+// The rays along which a voted centre is refined: about 600 directions spread evenly over the
+// sphere.
 const std::vector<Eigen::Vector3d>& ray_directions() {
-  static const std::vector<Eigen::Vector3d> dirs = [] {
-    constexpr int n = 600;
-    std::vector<Eigen::Vector3d> out;
-    const double golden = 3.14159265358979323846 * (3.0 - std::sqrt(5.0));
-    for (int i = 0; i < n; ++i) {
-      const double z = 1.0 - 2.0 * (i + 0.5) / n, rho = std::sqrt(1.0 - z * z);
-      out.emplace_back(rho * std::cos(golden * i), rho * std::sin(golden * i), z);
-    }
-    return out;
-  }();
-  return dirs;
+  static const std::vector<Eigen::Vector3d> directions = fibonacci_directions(600);
+  return directions;
 }
 
 }  // namespace
@@ -117,68 +57,51 @@ std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid
   const Frame frame = ctx.frame(grid);
   // Edge voxels: where the CT's gradient is steep, in and around the filled component: its
   // outer surface, and the walls of the joint space whether the threshold resolved it or not.
-  std::vector<Eigen::Vector3d> points, normals;  // LPS mm, unit gradient toward brighter
   // "Around": within 3 mm, so that a thin subchondral shell that the threshold only partly
   // keeps still shows both its faces.
   std::vector<std::uint8_t> not_bone(filled.size());
   for (std::size_t v = 0; v < filled.size(); ++v) not_bone[v] = filled[v] ? 0 : 1;
   const std::vector<float> to_bone_mm2 =
       squared_distance_to_background(not_bone, grid, ctx.spacing, ctx.threads);
-  const auto near_bone = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return to_bone_mm2[grid.index(i, j, k)] <= 9.0f;
-  };
+  std::vector<std::uint8_t> near_bone(filled.size());
+  for (std::size_t v = 0; v < filled.size(); ++v) near_bone[v] = to_bone_mm2[v] <= 9.0f;
+  std::vector<Eigen::Vector3d> points, normals;  // LPS mm, unit gradient toward brighter
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
-  for (std::int64_t k = 0; k < grid.n[2]; ++k)
-    for (std::int64_t j = 0; j < grid.n[1]; ++j)
-      for (std::int64_t i = 0; i < grid.n[0]; ++i) {
-        if (!near_bone(i, j, k)) continue;
-        const Eigen::Vector3d g =
-            gradient_lps(ct, grid.lo[0] + i, grid.lo[1] + j, grid.lo[2] + k);
-        const double norm = g.norm();
-        if (!(norm >= edge_gradient_min_hu_per_mm)) continue;
-        const Eigen::Vector3d p =
-            frame.at(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
-        points.push_back(p);
-        normals.push_back(g / norm);
-        lo = lo.cwiseMin(p);
-        hi = hi.cwiseMax(p);
-      }
+  for_each_edge_point(ct, grid, near_bone,
+                      {GradientStencil::central_difference, edge_gradient_min_hu_per_mm, false},
+                      [&](const Eigen::Vector3d& p, const Eigen::Vector3d& u) {
+                        points.push_back(p);
+                        normals.push_back(u);
+                        lo = lo.cwiseMin(p);
+                        hi = hi.cwiseMax(p);
+                      });
   if (points.size() < 100) return {};
 
-
   // Votes per centre cell and radius bin (2 mm): a sphere puts its votes at one radius, a
-  // cylinder (the shaft) or an irregular bone (the trochanter) spreads them over many.
-  Accumulator acc;
-  acc.origin = lo.array() - cell_mm;
-  for (int a = 0; a < 3; ++a)
-    acc.n[a] = static_cast<std::int64_t>(std::ceil((hi[a] - lo[a]) / cell_mm)) + 3;
-  const std::size_t cells = static_cast<std::size_t>(acc.n[0] * acc.n[1] * acc.n[2]);
-  const int bins = static_cast<int>((head_radius_max_mm - head_radius_min_mm) / radius_bin_mm) + 1;
-  std::vector<std::vector<float>> convex_by_r(static_cast<std::size_t>(bins)),
-      concave_by_r(static_cast<std::size_t>(bins));
+  // cylinder (the shaft) or an irregular bone (the trochanter) spreads them over many. The
+  // cells cover the edge points and one cell more on every side.
+  SphereVotes votes(VoteGrid::covering(lo, hi, cell_mm, 1),
+                    {head_radius_min_mm, head_radius_max_mm, radius_step_mm, radius_bin_mm});
+  for (std::size_t e = 0; e < points.size(); ++e) votes.cast(points[e], normals[e]);
+  // A centre between cells still scores its full vote.
+  const Index3& n = votes.grid.cells.n;
+  const std::size_t cells = votes.grid.cells.count();
+  const int bins = static_cast<int>(votes.convex.size());
   for (int bin = 0; bin < bins; ++bin) {
-    convex_by_r[static_cast<std::size_t>(bin)].assign(cells, 0.0f);
-    concave_by_r[static_cast<std::size_t>(bin)].assign(cells, 0.0f);
-  }
-  for (std::size_t e = 0; e < points.size(); ++e)
-    for (double r = head_radius_min_mm; r <= head_radius_max_mm; r += 1.0) {
-      const auto bin = static_cast<std::size_t>((r - head_radius_min_mm) / radius_bin_mm);
-      acc.vote(convex_by_r[bin], points[e] + r * normals[e]);
-      acc.vote(concave_by_r[bin], points[e] - r * normals[e]);
-    }
-  for (int bin = 0; bin < bins; ++bin) {
-    convex_by_r[static_cast<std::size_t>(bin)] = box_sum(convex_by_r[static_cast<std::size_t>(bin)], acc.n);
-    concave_by_r[static_cast<std::size_t>(bin)] = box_sum(concave_by_r[static_cast<std::size_t>(bin)], acc.n);
+    auto& convex = votes.convex[static_cast<std::size_t>(bin)];
+    auto& concave = votes.concave[static_cast<std::size_t>(bin)];
+    convex = box_sum_3x3x3(convex, n);
+    concave = box_sum_3x3x3(concave, n);
   }
   // The head's surface (convex, radius r) against the concave edges about it: the inner face
   // of its subchondral shell just inside r, the socket's surface a joint space beyond it.
   std::vector<float> score(cells, 0.0f);
   for (int bin = 0; bin < bins; ++bin) {
-    const auto& conv = convex_by_r[static_cast<std::size_t>(bin)];
+    const auto& conv = votes.convex[static_cast<std::size_t>(bin)];
     for (std::size_t c = 0; c < cells; ++c) {
       float conc = 0;
       for (int near = std::max(0, bin - 1); near <= std::min(bins - 1, bin + 2); ++near)
-        conc += concave_by_r[static_cast<std::size_t>(near)][c];
+        conc += votes.concave[static_cast<std::size_t>(near)][c];
       score[c] = std::max(score[c], std::sqrt(conv[c] * conc));
     }
   }
@@ -214,24 +137,14 @@ std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid
     Eigen::Vector3d centre;
   };
   std::vector<Peak> peaks;
-  const auto& n = acc.n;
-  for (std::int64_t c = 1; c + 1 < n[2]; ++c)
-    for (std::int64_t b = 1; b + 1 < n[1]; ++b)
-      for (std::int64_t a = 1; a + 1 < n[0]; ++a) {
-        const float s = score[acc.index(a, b, c)];
-        if (s <= 0) continue;
-        bool is_max = true;
-        for (int dc = -1; dc <= 1 && is_max; ++dc)
-          for (int db = -1; db <= 1 && is_max; ++db)
-            for (int da = -1; da <= 1; ++da)
-              if ((da || db || dc) && score[acc.index(a + da, b + db, c + dc)] > s) {
-                is_max = false;
-                break;
-              }
-        if (!is_max) continue;
-        const Eigen::Vector3d centre = acc.centre_of(a, b, c);
-        if (inside_bone(centre)) peaks.push_back({s, centre});
-      }
+  // Every cell of a plateau counts: the sort below and the separation of the refined
+  // candidates decide between them.
+  for (const Index3& cell : local_maxima(score, n, std::numeric_limits<float>::denorm_min(),
+                                         PlateauRule::every_cell)) {
+    const Eigen::Vector3d centre = votes.grid.centre_of(cell);
+    if (inside_bone(centre))
+      peaks.push_back({score[votes.grid.cells.index(cell[0], cell[1], cell[2])], centre});
+  }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& x, const Peak& y) {
     return x.score != y.score ? x.score > y.score
                               : std::lexicographical_compare(x.centre.data(), x.centre.data() + 3,

@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -194,6 +195,86 @@ struct Attempt {
 // the pelvis higher, or one component split across the joint by cut_across_joint; a candidate
 // counts only where check_femoral_head finds the femoral head.
 Attempt label_box(const Context& ctx, const BoneBox& box);
+
+// ---- sphere votes (sphere_votes.cpp) ----
+// The Hough transform for spheres that both femoral-head searches run: the pelvis/femur split
+// (find_head_candidates) and the pelvic landmark search (sphere_vote_peaks). Edge voxels vote
+// for the centres their HU gradient points at; the callers choose the edges, the cells and the
+// radii, and score and test the votes themselves.
+
+// How the HU gradient at a voxel is estimated.
+enum class GradientStencil {
+  central_difference,  // the two neighbours along each axis, one-sided on the CT's border
+  sobel,  // differences averaged over the 3 x 3 neighbours across each axis (weights 1 2 1):
+          // steadier on noise and slice steps; not on the CT's border
+};
+struct EdgeSearch {
+  GradientStencil stencil = GradientStencil::central_difference;
+  double min_gradient_hu_per_mm = 0;  // flatter voxels are no edge
+  // Only voxels of the region with a 6-neighbour outside it (and not on the grid's faces).
+  bool boundary_only = false;
+};
+using EdgePointFn =
+    std::function<void(const Eigen::Vector3d& lps_mm, const Eigen::Vector3d& toward_brighter)>;
+// Calls fn(voxel centre, unit HU gradient) for each voxel of `region` (non-zero, on `grid`)
+// where the gradient is at least search.min_gradient_hu_per_mm, in index order. With the Sobel
+// stencil, voxels on the CT's border are passed over.
+void for_each_edge_point(const HuVolume& ct, const Grid& grid,
+                         const std::vector<std::uint8_t>& region, const EdgeSearch& search,
+                         const EdgePointFn& fn);
+
+// Cubic vote cells aligned with LPS: cell (a, b, c) spans origin_mm + cell_mm * ([a, a + 1],
+// [b, b + 1], [c, c + 1]) and is stored at cells.index(a, b, c).
+struct VoteGrid {
+  Eigen::Vector3d origin_mm{0, 0, 0};
+  double cell_mm = 1;
+  Grid cells;  // cells.lo is unused
+  // The cells over the LPS box [lo_mm, hi_mm], and pad_cells more on every side.
+  static VoteGrid covering(const Eigen::Vector3d& lo_mm, const Eigen::Vector3d& hi_mm,
+                           double cell_mm, int pad_cells);
+  Eigen::Vector3d centre_of(const Index3& cell) const {
+    return origin_mm + cell_mm * Eigen::Vector3d(static_cast<double>(cell[0]) + 0.5,
+                                                 static_cast<double>(cell[1]) + 0.5,
+                                                 static_cast<double>(cell[2]) + 0.5);
+  }
+};
+
+// The radii voted for, min_mm, min_mm + step_mm, ... up to max_mm; radius bin b holds those in
+// [min_mm + b bin_mm, min_mm + (b + 1) bin_mm), so an infinite bin_mm keeps them all in one.
+struct VoteRadii {
+  double min_mm = 0, max_mm = 0, step_mm = 1;
+  double bin_mm = std::numeric_limits<double>::infinity();
+};
+// Vote counts per radius bin and cell; a float holds a count exactly (below 2^24), so sums of
+// them do not depend on their order.
+struct SphereVotes {
+  SphereVotes(const VoteGrid& grid, const VoteRadii& radii);
+  // The votes of an edge point at every radius r: convex at edge_mm + r u, concave at
+  // edge_mm - r u (u: the unit gradient toward brighter HU). Votes off the grid are dropped.
+  void cast(const Eigen::Vector3d& edge_mm, const Eigen::Vector3d& toward_brighter);
+
+  VoteGrid grid;
+  std::vector<double> radii_mm;
+  std::vector<std::size_t> bin_of_radius;
+  std::vector<std::vector<float>> convex, concave;  // [radius bin][cell]
+};
+
+// 3 x 3 x 3 box sums of values on n cells (stored like a Grid's), clipped at the faces: a
+// centre between cells still scores its full vote.
+std::vector<float> box_sum_3x3x3(const std::vector<float>& values, const Index3& n);
+
+// Where a local maximum is tied with a neighbour.
+enum class PlateauRule {
+  every_cell,    // each tied cell is a maximum
+  lowest_index,  // the tie goes to the lower index, so a plateau gives one maximum
+};
+// The cells of `values` (on n cells, not on the faces) of at least `at_least` and no smaller
+// than any of their 26 neighbours, in index order.
+std::vector<Index3> local_maxima(const std::vector<float>& values, const Index3& n,
+                                 double at_least, PlateauRule plateau);
+
+// `count` directions spread evenly over the sphere (a Fibonacci lattice), from +z to -z.
+std::vector<Eigen::Vector3d> fibonacci_directions(int count);
 
 // ---- splitting a joined pelvis-femur component ----
 
