@@ -17,6 +17,8 @@ namespace coxa {
 // Adult ranges the warnings use (docs/segmentation.md cites them).
 inline constexpr double adult_head_radius_min_mm = 19.0, adult_head_radius_max_mm = 30.0;
 inline constexpr double adult_joint_space_min_mm = 1.0, adult_joint_space_max_mm = 6.0;
+// Coarser than this along any axis, the rim and the joint space are not resolved.
+inline constexpr double thick_slice_mm = 3.0;
 
 struct ModelQuality {
   std::int64_t pelvis_voxels = 0, femur_voxels = 0;

@@ -55,6 +55,13 @@ ModelQuality assess_model(const JointModel& model, const LabelVolume& labels,
         "median joint space {:.2f} mm lies outside the adult range {:g}-{:g} mm: check the "
         "segmentation (bones fused across the joint, or cartilage loss)",
         median, adult_joint_space_min_mm, adult_joint_space_max_mm));
+  const double slice_mm = labels.geometry.spacing_mm.maxCoeff();
+  if (slice_mm > thick_slice_mm)
+    q.warnings.push_back(fmt::format(
+        "the CT's coarsest spacing is {:.1f} mm, over {:g} mm: the joint space and the "
+        "acetabular rim are not resolved, and the centre-edge angles can move by 10 degrees "
+        "with where the slices fall; a thinner reconstruction is better",
+        slice_mm, thick_slice_mm));
   return q;
 }
 

@@ -25,7 +25,6 @@ constexpr double edge_search_mm = 4.0, edge_step_mm = 0.05;
 // half-height edge between voxel centres).
 Eigen::Vector3d edge_along(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& n) {
-  const VolumeGeometry& g = ct.geometry;
   double previous = sample_hu(ct, p);
   if (previous < threshold_hu) return p;
   for (double t = edge_step_mm; t <= edge_search_mm; t += edge_step_mm) {

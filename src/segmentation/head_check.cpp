@@ -190,7 +190,9 @@ HeadCheck check_femoral_head(const Context& ctx, const Grid& grid,
   out.radius_mm = s.r;
   out.rms_mm = s.rms;
   const double inlier_fraction = static_cast<double>(s.inliers) / static_cast<double>(pts.size());
-  if (s.inliers < 30 || !(s.r >= 10 && s.r <= 40) || inlier_fraction < 0.5 ||
+  // The head sizes the search covers (segmentation_detail.hpp), with 2 mm for the fit.
+  if (s.inliers < 30 || !(s.r >= head_radius_min_mm - 2 && s.r <= head_radius_max_mm + 2) ||
+      inlier_fraction < 0.5 ||
       s.rms > std::max(1.5, 0.8 * voxel)) {
     out.why = fmt::format(
         "the femoral surface facing the pelvis is not a femoral head (sphere fit: radius {:.1f} "
