@@ -5,8 +5,8 @@
 
 namespace coxa::geometry {
 
-double CtProbe::hu(const Eigen::Vector3d& lps) const {
-  const VolumeGeometry& g = ct_.geometry;
+double trilinear_hu(const HuVolume& ct, const Eigen::Vector3d& lps) {
+  const VolumeGeometry& g = ct.geometry;
   const Eigen::Vector3d x = g.to_index(lps);
   const double fi = std::floor(x.x()), fj = std::floor(x.y()), fk = std::floor(x.z());
   const auto i = static_cast<std::int64_t>(fi), j = static_cast<std::int64_t>(fj),
@@ -15,7 +15,7 @@ double CtProbe::hu(const Eigen::Vector3d& lps) const {
     return -1000.0;
   const double u = x.x() - fi, v = x.y() - fj, w = x.z() - fk;
   auto at = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
-    return static_cast<double>(ct_.data[static_cast<std::size_t>(g.index(a, b, c))]);
+    return static_cast<double>(ct.data[static_cast<std::size_t>(g.index(a, b, c))]);
   };
   const double c00 = at(i, j, k) * (1 - u) + at(i + 1, j, k) * u;
   const double c10 = at(i, j + 1, k) * (1 - u) + at(i + 1, j + 1, k) * u;
@@ -23,6 +23,8 @@ double CtProbe::hu(const Eigen::Vector3d& lps) const {
   const double c11 = at(i, j + 1, k + 1) * (1 - u) + at(i + 1, j + 1, k + 1) * u;
   return (c00 * (1 - v) + c10 * v) * (1 - w) + (c01 * (1 - v) + c11 * v) * w;
 }
+
+double CtProbe::hu(const Eigen::Vector3d& lps) const { return trilinear_hu(ct_, lps); }
 
 std::uint8_t CtProbe::label(const Eigen::Vector3d& lps) const {
   const VolumeGeometry& g = labels_.geometry;

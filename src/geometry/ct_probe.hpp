@@ -8,6 +8,9 @@
 
 namespace coxa::geometry {
 
+// Trilinear HU at an LPS point; -1000 (air) where the interpolation cell leaves the volume.
+double trilinear_hu(const HuVolume& ct, const Eigen::Vector3d& lps);
+
 class CtProbe {
  public:
   CtProbe(const HuVolume& ct, const LabelVolume& labels) : ct_(ct), labels_(labels) {}

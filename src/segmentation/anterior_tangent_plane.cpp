@@ -25,10 +25,10 @@ constexpr double edge_search_mm = 4.0, edge_step_mm = 0.05;
 // half-height edge between voxel centres).
 Eigen::Vector3d edge_along(const HuVolume& ct, double threshold_hu, const Eigen::Vector3d& p,
                            const Eigen::Vector3d& n) {
-  double previous = sample_hu(ct, p);
+  double previous = trilinear_hu(ct, p);
   if (previous < threshold_hu) return p;
   for (double t = edge_step_mm; t <= edge_search_mm; t += edge_step_mm) {
-    const double hu = sample_hu(ct, p + t * n);
+    const double hu = trilinear_hu(ct, p + t * n);
     if (hu < threshold_hu) {
       const double back = (previous - threshold_hu) / (previous - hu) * edge_step_mm;
       return p + (t - edge_step_mm + back) * n;

@@ -120,7 +120,7 @@ double acetabular_roof_fraction(const HuVolume& ct, double threshold_hu, const E
     ++in_cone;
     bool hit = false;
     for (double r = roof_from_mm; r <= roof_to_mm && !hit; r += 1.0)
-      hit = sample_hu(ct, c + r * d) >= threshold_hu;
+      hit = trilinear_hu(ct, c + r * d) >= threshold_hu;
     covered += hit;
   }
   return in_cone > 0 ? static_cast<double>(covered) / in_cone : 0.0;
@@ -135,7 +135,7 @@ double bone_fraction_within(const HuVolume& ct, double threshold_hu, const Eigen
         const Eigen::Vector3d d = inner_step_mm * Eigen::Vector3d(a, b, e);
         if (d.norm() > inner_radius_mm) continue;
         ++inside;
-        bone += sample_hu(ct, c + d) >= threshold_hu;
+        bone += trilinear_hu(ct, c + d) >= threshold_hu;
       }
   return static_cast<double>(bone) / inside;
 }

@@ -29,25 +29,6 @@ Frame Frame::of(const VolumeGeometry& geometry, const Grid& grid) {
   return f;
 }
 
-double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps) {
-  const VolumeGeometry& g = ct.geometry;
-  const Eigen::Vector3d x = g.to_index(lps);
-  const double f[3] = {std::floor(x.x()), std::floor(x.y()), std::floor(x.z())};
-  double acc = 0;
-  for (int corner = 0; corner < 8; ++corner) {
-    std::int64_t at[3];
-    double w = 1;
-    for (int a = 0; a < 3; ++a) {
-      const int up = (corner >> a) & 1;
-      at[a] = static_cast<std::int64_t>(f[a]) + up;
-      w *= up ? x[a] - f[a] : 1 - (x[a] - f[a]);
-    }
-    if (w == 0) continue;
-    acc += w * (g.inside(at[0], at[1], at[2]) ? ct.at(at[0], at[1], at[2]) : -1000.0);
-  }
-  return acc;
-}
-
 Faces Context::exterior_faces(const Grid& grid) const {
   Faces faces{};
   for (int a = 0; a < 3; ++a) {

@@ -184,8 +184,8 @@ std::vector<SphereCandidate> find_head_candidates(const Context& ctx, const Grid
       drops.clear();
       double max_drop = 0;
       for (double rr = ray_from_mm; rr <= ray_to_mm; rr += ray_step_mm) {
-        drops.push_back(sample_hu(ct, c + (rr - ray_half_base_mm) * d) -
-                        sample_hu(ct, c + (rr + ray_half_base_mm) * d));
+        drops.push_back(trilinear_hu(ct, c + (rr - ray_half_base_mm) * d) -
+                        trilinear_hu(ct, c + (rr + ray_half_base_mm) * d));
         max_drop = std::max(max_drop, drops.back());
       }
       if (max_drop < edge_drop_min_hu) continue;

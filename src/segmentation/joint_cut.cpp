@@ -214,7 +214,7 @@ JointCut cut_across_joint(const Context& ctx, const Grid& grid,
         for (std::int64_t i = 0; i < iso.n[0]; ++i) {
           const std::size_t v = iso.index(i, j, k);
           const Eigen::Vector3d p = iso.at(i, j, k);
-          hu[v] = static_cast<float>(sample_hu(ct, p));
+          hu[v] = static_cast<float>(trilinear_hu(ct, p));
           const std::int64_t g = grid_voxel(p);
           if (g < 0 || !filled[static_cast<std::size_t>(g)]) continue;
           const double d = (p - c).norm();

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "coxa/joint_model.hpp"
+#include "geometry/ct_probe.hpp"
 #include "coxa/volume.hpp"
 #include "sweep/parallel_for.hpp"
 
@@ -47,8 +48,8 @@ struct Frame {
   }
 };
 
-// Trilinear HU of the CT at an LPS point; outside the volume counts as air (-1000 HU).
-double sample_hu(const HuVolume& ct, const Eigen::Vector3d& lps);
+// Trilinear HU of the CT at an LPS point, outside the volume air: the CT probe's sampler.
+using geometry::trilinear_hu;
 
 // Which box faces count as the outside when filling cavities: [axis][0 = low, 1 = high].
 using Faces = std::array<std::array<bool, 2>, 3>;
