@@ -29,6 +29,10 @@ if(COXA_BUILD_TESTS)
   add_bench_smoke(sweep coxa_bench_sweep BM_Sweep/13/0/1/8)
   add_bench_smoke(pose_stages coxa_bench_pose_stages BM_PoseStages/13/2)
   add_bench_smoke(prepare_ct coxa_bench_prepare_ct BM_PrepareCt/128/112)
+  # The end-to-end sweep (the user's command) at its smoke size: a small phantom, 100 poses.
+  add_test(NAME bench_smoke_sweep_e2e
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_sweep_e2e.sh $<TARGET_FILE:coxa>
+                   ${CMAKE_CURRENT_BINARY_DIR}/smoke_sweep_e2e cpu 100 small)
   add_test(NAME bench_smoke_cohort
            COMMAND ${CMAKE_COMMAND}
                    -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/bench_cohort.sh

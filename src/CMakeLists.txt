@@ -63,12 +63,21 @@ target_link_libraries(coxa_segmentation PUBLIC coxa_core PRIVATE ${ITK_LIBRARIES
 target_compile_options(coxa_segmentation PRIVATE -Wall -Wextra
   $<$<AND:$<BOOL:${COXA_NATIVE}>,$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-maybe-uninitialized>)
 
+# coxa_pipeline: the use cases - prepare (CT or meshes), analyze, one sweep case, one cohort
+# patient, the demo - called by the command-line front end and by the cohort alike, so both
+# write the same files.
+file(GLOB COXA_PIPELINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pipeline/*.cpp)
+add_library(coxa_pipeline STATIC ${COXA_PIPELINE_SOURCES})
+target_include_directories(coxa_pipeline PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(coxa_pipeline PUBLIC coxa_segmentation coxa_core)
+if(COXA_WITH_CUDA)
+  target_link_libraries(coxa_pipeline PUBLIC coxa_cuda)
+endif()
+target_compile_options(coxa_pipeline PRIVATE -Wall -Wextra -Wpedantic)
+
 file(GLOB COXA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(coxa ${COXA_CLI_SOURCES})
 target_include_directories(coxa PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(coxa PRIVATE coxa_segmentation coxa_core CLI11::CLI11)
-if(COXA_WITH_CUDA)
-  target_link_libraries(coxa PRIVATE coxa_cuda)
-endif()
+target_link_libraries(coxa PRIVATE coxa_pipeline CLI11::CLI11)
 target_compile_options(coxa PRIVATE -Wall -Wextra)
 set_target_properties(coxa PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,7 +1,7 @@
 // `coxa analyze model.h5 --out result.h5`: contact pressure of the unmoved joint.
 #include <spdlog/spdlog.h>
 
-#include "cli/analysis_summary.hpp"
+#include "pipeline/analysis.hpp"
 #include "coxa/error.hpp"
 #include "cli/commands.hpp"
 #include "coxa/hdf5_file.hpp"
@@ -17,9 +17,9 @@ struct AnalyzeOptions {
 int run_analyze(const AnalyzeOptions& o, const GlobalOptions& g) {
   const Config config = resolve_config(g);
   const JointModel model = read_model(h5::File::open_read(o.model));
-  const AnalysisRun run = analyze_model(model, config, o.out, "analyze");
-  log_analysis(run);
-  print_json(g, analysis_json(run).text());
+  const pipeline::AnalysisRun run = pipeline::analyze_model(model, config, o.out, "analyze");
+  pipeline::log_analysis(run);
+  print_json(g, pipeline::analysis_json(run).text());
   spdlog::info("wrote {}", o.out);
   return run.result.status == SolveStatus::ok ? 0 : static_cast<int>(ExitCode::no_answer);
 }

@@ -13,9 +13,9 @@
 #include <thread>
 
 #include "cli/cohort_child.hpp"
-#include "cli/cohort_patient.hpp"
 #include "cli/commands.hpp"
-#include "cli/json_writer.hpp"
+#include "io/json_writer.hpp"
+#include "pipeline/cohort_patient.hpp"
 #include "cohort/manifest.hpp"
 #include "cohort/mpi_world.hpp"
 #include "cohort/patient_log.hpp"
@@ -63,14 +63,15 @@ int run_cohort_row(const CohortOptions& o, const GlobalOptions& g) {
   if (o.only_row >= static_cast<long long>(manifest.rows.size()))
     throw ConfigError(fmt::format("--only-row {}: the manifest has {} rows", o.only_row,
                                   manifest.rows.size()));
-  CohortContext ctx;
+  pipeline::CohortContext ctx;
   ctx.out_dir = o.out;
-  ctx.global = g;
+  ctx.config_file = g.config_file;
+  ctx.overrides = g.overrides;
   ctx.backend = o.backend;
   ctx.threads = std::max(1, g.threads);
   ctx.resume = o.resume;
   ctx.prepared = report_prepared;
-  report_result(run_cohort_patient(manifest.rows[static_cast<std::size_t>(o.only_row)], ctx));
+  report_result(pipeline::run_cohort_patient(manifest.rows[static_cast<std::size_t>(o.only_row)], ctx));
   return 0;
 }
 

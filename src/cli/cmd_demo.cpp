@@ -1,104 +1,55 @@
-// `coxa demo [--out DIR]`: the seed's study end to end on the bundled sample, a synthetic
-// dysplastic hip CT (phantom): phantom CT written as a DICOM series -> read back -> segmented
-// -> joint model -> pre-op analysis under the configured load (default: the seed's one-legged
-// stance) -> the osteotomy sweep over the configured grid -> the optimum and the
-// low-pressure zone, printed as the seed reports them.
+// `coxa demo [--out DIR]`: the seed's study on the bundled sample (pipeline/demo.hpp), printed
+// as the seed reports it.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <iostream>
-#include <unistd.h>
 
-#include "cli/analysis_summary.hpp"
 #include "cli/commands.hpp"
-#include "cli/prepare_ct.hpp"
-#include "cli/sweep_case.hpp"
-#include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
-#include "coxa/phantom.hpp"
-#include "report/report.hpp"
+#include "pipeline/demo.hpp"
 
 namespace coxa::cli {
 
 namespace {
 struct DemoOptions {
-  std::string out = "coxa-demo";
-  double lce_deg = 10.0;  // dysplastic: the case a periacetabular osteotomy is planned for
+  std::string out = pipeline::DemoRequest{}.out_dir.string();
+  double lce_deg = pipeline::DemoRequest{}.lce_deg;
   std::string backend = "auto";
 };
 
 int run_demo(const DemoOptions& o, const GlobalOptions& g) {
   const Config config = resolve_config(g);
-  const std::filesystem::path dir(o.out);
-  std::filesystem::create_directories(dir);
-  PhantomSpec spec;
-  spec.lce_deg = o.lce_deg;
-  spec.nx = spec.ny = 200;
-  spec.nz = 180;
-  PhantomTruth truth;
-  const HuVolume volume = make_phantom(spec, &truth);
-  const auto ct_dir = dir / "phantom-ct";
-  if (std::filesystem::exists(ct_dir)) std::filesystem::remove_all(ct_dir);
-  write_dicom_series(volume, ct_dir);
-  spdlog::info("wrote the phantom CT (right hip, LCE {} deg) as a DICOM series in {}",
-               truth.lce_deg, ct_dir.string());
-  const auto model_path = dir / "model.h5";
-  GlobalOptions quiet_json = g;
-  quiet_json.json = false;  // the demo prints one summary of its own
-  run_prepare_ct(CtPrepareRequest{ct_dir.string(), "", "right", model_path.string()}, quiet_json);
-  const JointModel model = read_model(h5::File::open_read(model_path));
-  const auto result_path = dir / "result.h5";
-  const AnalysisRun run = analyze_model(model, config, result_path, "demo");
-  log_analysis(run);
+  pipeline::DemoRequest rqd;
+  rqd.out_dir = o.out;
+  rqd.lce_deg = o.lce_deg;
+  rqd.backend = o.backend;
+  rqd.threads = g.threads;
+  rqd.progress = progress_style(g);
+  const pipeline::DemoResult d = pipeline::run_demo(rqd, config);
+  const pipeline::AnalysisRun& run = d.analysis;
   const ContactResult& r = run.result;
+  const JointModel& model = d.model;
   const Coverage cov = model.coverage.value_or(Coverage{});
-  if (r.status != SolveStatus::ok) return static_cast<int>(ExitCode::no_answer);
-
-  // The osteotomy sweep (the seed's virtual surgery) over the configured grid.
-  SweepCaseRequest rq;
-  rq.model_path = model_path.string();
-  rq.out_path = (dir / "sweep.h5").string();
-  rq.config = config;
-  rq.backend = o.backend;
-  rq.threads = g.threads;
-  rq.command = "demo";
-  rq.progress = g.quiet || g.json ? ProgressStyle::none
-                : isatty(2)       ? ProgressStyle::bar
-                                  : ProgressStyle::log_lines;
-  const SweepCaseResult sw = run_sweep_case(rq);
+  if (!d.swept) return static_cast<int>(ExitCode::no_answer);
+  const pipeline::SweepCaseResult& sw = d.sweep;
   const SweepOptimum& opt = sw.optimum;
-  // The low-pressure zone's extent over the grid.
-  std::size_t zone_poses = 0;
-  double a_lo = 1e300, a_hi = -1e300, l_lo = 1e300, l_hi = -1e300;
-  const std::size_t nl = sw.lateral_deg.size();
-  for (std::size_t i = 0; i < sw.low_pressure_zone.size(); ++i)
-    if (sw.low_pressure_zone[i]) {
-      ++zone_poses;
-      a_lo = std::min(a_lo, sw.anterior_deg[i / nl]);
-      a_hi = std::max(a_hi, sw.anterior_deg[i / nl]);
-      l_lo = std::min(l_lo, sw.lateral_deg[i % nl]);
-      l_hi = std::max(l_hi, sw.lateral_deg[i % nl]);
-    }
-  // The seed's figures for this patient: heat map, pressure before and at the optimum, 3-D view.
-  const auto report = report::write_report(rq.out_path, dir / "report", {model_path});
   if (g.json) {
-    JsonObject j = analysis_json(run);
-    const JsonObject optimum = optimum_json(opt);
+    JsonObject j = pipeline::analysis_json(run);
+    const JsonObject optimum = pipeline::optimum_json(opt);
     j.num("lce_deg_measured", cov.lce_deg)
-        .num("lce_deg_phantom", truth.lce_deg)
+        .num("lce_deg_phantom", d.lce_deg_phantom)
         .integer("poses", static_cast<long long>(sw.poses))
         .integer("failed_poses", static_cast<long long>(sw.failed_poses))
         .num("reduction_pct", sw.reduction_pct)
-        .integer("low_pressure_zone_poses", static_cast<long long>(zone_poses))
+        .integer("low_pressure_zone_poses", static_cast<long long>(d.zone_poses))
         .str("backend", sw.backend)
-        .str("ct", ct_dir.string())
-        .str("model", model_path.string())
-        .str("result", result_path.string())
-        .str("sweep", rq.out_path)
-        .str("report", report.html.string());
+        .str("ct", d.ct_dir.string())
+        .str("model", d.model_path.string())
+        .str("result", d.result_path.string())
+        .str("sweep", d.sweep_path.string())
+        .str("report", d.report_html.string());
     if (opt.found)
       j.object("optimum", optimum);
     else
@@ -117,8 +68,8 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
         "  peak pressure   {:.3f} MPa\n"
         "  mean pressure   {:.3f} MPa\n"
         "  contact area    {:.0f} mm^2\n",
-        truth.lce_deg, ct_dir.string(), volume.geometry.dims[0], volume.geometry.dims[1],
-        volume.geometry.dims[2], model.head_radius_mm, cov.lce_deg, cov.ace_deg,
+        d.lce_deg_phantom, d.ct_dir.string(), d.ct_dims[0], d.ct_dims[1], d.ct_dims[2],
+        model.head_radius_mm, cov.lce_deg, cov.ace_deg,
         cov.acetabular_index_deg, cov.head_coverage_pct, model.surface.size(), run.load.preset,
         run.load.magnitude_n, r.peak_pressure_mpa, r.mean_pressure_mpa, r.contact_area_mm2);
     std::cout << fmt::format(
@@ -137,13 +88,14 @@ int run_demo(const DemoOptions& o, const GlobalOptions& g) {
           config.sweep.lce_deg_max ? fmt::format(" (LCE limited to {:g} deg)", *config.sweep.lce_deg_max)
                                    : std::string(),
           opt.peak_pressure_mpa, sw.reduction_pct, r.peak_pressure_mpa, sw.baseline_coverage.lce_deg,
-          opt.lce_deg, zone_poses, config.sweep.zone_margin_pct, a_lo, a_hi, l_lo, l_hi);
+          opt.lce_deg, d.zone_poses, config.sweep.zone_margin_pct, d.zone_anterior_lo_deg,
+          d.zone_anterior_hi_deg, d.zone_lateral_lo_deg, d.zone_lateral_hi_deg);
     } else {
       std::cout << "  no pose of the sweep meets the coverage limit\n";
     }
-    std::cout << fmt::format("  files              {}, {}, {}\n", model_path.string(),
-                             result_path.string(), rq.out_path);
-    std::cout << fmt::format("  report             {}\n", report.html.string());
+    std::cout << fmt::format("  files              {}, {}, {}\n", d.model_path.string(),
+                             d.result_path.string(), d.sweep_path.string());
+    std::cout << fmt::format("  report             {}\n", d.report_html.string());
   }
   return opt.found ? 0 : static_cast<int>(ExitCode::no_answer);
 }

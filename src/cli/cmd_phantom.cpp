@@ -6,7 +6,7 @@
 #include <chrono>
 
 #include "cli/commands.hpp"
-#include "cli/json_writer.hpp"
+#include "io/json_writer.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
 #include "coxa/phantom.hpp"

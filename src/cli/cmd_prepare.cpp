@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
-#include "cli/prepare_ct.hpp"
-#include "cli/json_writer.hpp"
+#include "pipeline/prepare_ct.hpp"
+#include "pipeline/prepare_mesh.hpp"
 #include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
@@ -25,92 +25,21 @@ struct PrepareOptions {
   std::vector<std::string> label_options;  // --label BONE=VALUE
 };
 
-HeadSphere parse_head_sphere(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    try {
-      std::size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw ConfigError(fmt::format("--head-sphere '{}': '{}' is not a number; expected X,Y,Z,R "
-                                    "in mm", text, item));
-    }
-  }
-  if (v.size() != 4)
-    throw ConfigError(fmt::format("--head-sphere '{}' has {} values; expected 4 (X,Y,Z,R in mm)",
-                                  text, v.size()));
-  return HeadSphere{Eigen::Vector3d(v[0], v[1], v[2]), v[3]};
-}
-
-int run_prepare_mesh(const PrepareOptions& o, const GlobalOptions& g) {
-  const Config config = resolve_config(g);
-  MeshPrepareInput input;
-  input.side = side_from_string(o.side);
-  input.frame = mesh_frame_from_string(o.mesh_frame);
-  if (o.femoral_head.empty() == o.head_sphere.empty())
-    throw ConfigError("prepare: give exactly one of --femoral-head MESH or --head-sphere X,Y,Z,R");
-  if (o.acetabulum.empty())
-    throw ConfigError("prepare: give a CT (INPUT) or segmented surfaces (--acetabulum MESH with "
-                      "--femoral-head MESH or --head-sphere X,Y,Z,R)");
-  input.acetabulum = read_mesh(o.acetabulum);
-  input.description = "acetabulum " + std::filesystem::path(o.acetabulum).filename().string();
-  if (!o.femoral_head.empty()) {
-    input.femoral_head = read_mesh(o.femoral_head);
-    input.description +=
-        ", femoral head " + std::filesystem::path(o.femoral_head).filename().string();
-  } else {
-    input.head_sphere = parse_head_sphere(o.head_sphere);
-    input.description += ", head sphere " + o.head_sphere;
-  }
-  PrepareReport report;
-  const JointModel model = prepare_from_meshes(input, config.joint_surface, &report);
-  spdlog::info("{} of {} acetabular triangles are springs ({} hidden from the head, {} oblique, "
-               "{} without head below, {} gap out of range)",
-               report.springs, report.input_triangles, report.hidden_from_head, report.oblique,
-               report.no_head_below, report.gap_out_of_range);
-  spdlog::info("femoral head radius {:.2f} mm; thickness min/median/max {:.2f}/{:.2f}/{:.2f} mm",
-               model.head_radius_mm, report.thickness_min_mm, report.thickness_median_mm,
-               report.thickness_max_mm);
-  h5::AtomicPath target(o.out);
-  {
-    h5::File file = h5::File::create(target.temp());
-    write_provenance(file, FileProvenance{to_toml(config), "cpu", "cpu", "prepare"});
-    write_model(file, model);
-    file.close();
-  }
-  target.commit();
-  const Eigen::Vector3d c = model.hip_to_patient.block<3, 1>(0, 3);
-  JsonObject j;
-  j.str("model", o.out)
-      .integer("input_triangles", static_cast<long long>(report.input_triangles))
-      .integer("springs", static_cast<long long>(report.springs))
-      .array("head_center_patient_mm", {c.x(), c.y(), c.z()})
-      .num("head_radius_mm", model.head_radius_mm)
-      .num("thickness_median_mm", report.thickness_median_mm)
-      .num("thickness_min_mm", report.thickness_min_mm)
-      .num("thickness_max_mm", report.thickness_max_mm)
-      .str("side", to_string(model.side))
-      .str("frame_source", model.frame_source)
-      .str("frame_fallback_reason", model.frame_fallback_reason);
-  print_json(g, j.text());
-  spdlog::info("wrote {}", o.out);
-  return 0;
-}
-
 int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
   if (o.input.empty()) {
     if (!o.labels.empty() || !o.label_options.empty())
       throw ConfigError("prepare: --labels and --label give the segmentation of a CT; expected a "
                         "CT (INPUT) with them");
-    return run_prepare_mesh(o, g);
+    pipeline::MeshPrepareRequest rq{o.acetabulum, o.femoral_head, o.head_sphere, o.side, o.mesh_frame, o.out};
+    print_json(g, pipeline::prepare_mesh(rq, resolve_config(g)).text());
+    return 0;
   }
   if (!o.acetabulum.empty() || !o.femoral_head.empty() || !o.head_sphere.empty())
     throw ConfigError("prepare: give either a CT (INPUT) or surfaces (--acetabulum ...), not both");
-  return run_prepare_ct(
-      CtPrepareRequest{o.input, o.series, o.side, o.out, o.labels, o.label_options}, g);
+  const Config config = resolve_config(g);
+  const pipeline::CtPrepareRequest rq{o.input, o.series, o.side, o.out, o.labels, o.label_options, g.threads};
+  print_json(g, pipeline::prepare_ct(rq, config).text());
+  return 0;
 }
 
 }  // namespace

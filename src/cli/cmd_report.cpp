@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "cli/commands.hpp"
-#include "cli/json_writer.hpp"
+#include "io/json_writer.hpp"
 #include "report/report.hpp"
 
 namespace coxa::cli {

@@ -3,15 +3,14 @@
 // optimum, the unmoved baseline and the low-pressure zone.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
 #include "cli/commands.hpp"
-#include "cli/json_writer.hpp"
-#include "cli/sweep_case.hpp"
+#include "io/json_writer.hpp"
+#include "pipeline/sweep_case.hpp"
 #include "coxa/error.hpp"
 #include "coxa/optimum.hpp"
 #include "coxa/sweep.hpp"
@@ -45,7 +44,7 @@ JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
 }
 
 int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
-  SweepCaseRequest rq;
+  pipeline::SweepCaseRequest rq;
   rq.config = resolve_config(g);
   if (!o.anterior.empty()) rq.config.sweep.anterior_deg = parse_grid(o.anterior, "--anterior");
   if (!o.lateral.empty()) rq.config.sweep.lateral_deg = parse_grid(o.lateral, "--lateral");
@@ -56,10 +55,8 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
   rq.fields = o.fields;
   rq.chunk_poses = o.chunk;
   rq.threads = g.threads;
-  rq.progress = g.quiet || g.json ? ProgressStyle::none
-                : isatty(2)       ? ProgressStyle::bar
-                                  : ProgressStyle::log_lines;
-  const SweepCaseResult res = run_sweep_case(rq);
+  rq.progress = progress_style(g);
+  const pipeline::SweepCaseResult res = pipeline::run_sweep_case(rq);
   const Config& config = rq.config;
   const ContactResult& baseline = res.baseline;
   const Coverage& baseline_cov = res.baseline_coverage;
@@ -70,7 +67,7 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
   const bool base_ok = baseline.status == SolveStatus::ok;
   const double base_peak = base_ok ? baseline.peak_pressure_mpa : nan;
   const double reduction = res.reduction_pct;
-  const JsonObject optimum = optimum_json(opt);
+  const JsonObject optimum = pipeline::optimum_json(opt);
   JsonObject base = pose_json(base_peak, base_ok ? baseline.mean_pressure_mpa : nan,
                               base_ok ? baseline.contact_area_mm2 : nan, baseline_cov);
   base.str("status", to_string(baseline.status));

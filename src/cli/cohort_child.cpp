@@ -11,7 +11,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "cli/cohort_patient.hpp"
+#include "pipeline/cohort_patient.hpp"
 #include "cohort/patient_folder.hpp"
 #include "coxa/atomic_path.hpp"
 #include "coxa/error.hpp"
@@ -140,7 +140,7 @@ PatientResult run_patient_in_child(const cohort::ManifestRow& row, const ChildCo
   r = cohort::empty_result(row.patient_id);
   r.side = row.side;
   r.error = how_it_ended(status);
-  const std::string said = clean_reason(last_line(stderr_file), row.ct);
+  const std::string said = pipeline::clean_reason(last_line(stderr_file), row.ct);
   if (!said.empty()) r.error += "; its last message: " + said;
   r.error_code = static_cast<int>(ExitCode::internal);
   record_crash(row, cmd.out_dir, pid, r);

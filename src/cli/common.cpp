@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <iostream>
+#include <unistd.h>
 
 namespace coxa::cli {
 
@@ -30,6 +31,11 @@ Config resolve_config(const GlobalOptions& o) {
   std::optional<std::filesystem::path> file;
   if (!o.config_file.empty()) file = o.config_file;
   return load_config(file, o.overrides);
+}
+
+pipeline::ProgressStyle progress_style(const GlobalOptions& o) {
+  if (o.quiet || o.json) return pipeline::ProgressStyle::none;
+  return isatty(2) ? pipeline::ProgressStyle::bar : pipeline::ProgressStyle::log_lines;
 }
 
 void print_json(const GlobalOptions& o, const std::string& json) {

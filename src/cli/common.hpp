@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "coxa/config.hpp"
+#include "pipeline/sweep_case.hpp"
 
 namespace coxa::cli {
 
@@ -25,6 +26,10 @@ void add_global_options(CLI::App& app, GlobalOptions& options);
 void setup_logging(const GlobalOptions& options);
 
 Config resolve_config(const GlobalOptions& options);
+
+// How a long run shows its progress: nothing under --quiet or --json, a redrawn bar on a
+// terminal, else log lines.
+pipeline::ProgressStyle progress_style(const GlobalOptions& options);
 
 // Prints the --json summary (stdout) or nothing.
 void print_json(const GlobalOptions& options, const std::string& json);

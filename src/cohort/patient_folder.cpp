@@ -9,15 +9,18 @@
 #include "coxa/atomic_path.hpp"
 #include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
+#include "coxa/sweep_file.hpp"
 
 namespace coxa::cohort {
 
 namespace fs = std::filesystem;
 
 namespace {
-bool holds(const fs::path& file, const char* object) {
+// Whether `file` opens as HDF5 and passes `test`.
+template <class Test>
+bool holds(const fs::path& file, Test&& test) {
   try {
-    return h5::File::open_read(file).exists(object);
+    return test(h5::File::open_read(file));
   } catch (const Error&) {
     return false;  // missing, truncated or not HDF5
   }
@@ -36,8 +39,9 @@ std::optional<PatientResult> completed_result(const fs::path& folder, const std:
     return std::nullopt;
   }
   if (!r.ok || r.patient_id != patient_id || r.inputs_key != inputs_key) return std::nullopt;
-  if (!holds(folder / "model.h5", "/model") || !holds(folder / "result.h5", "/analysis") ||
-      !holds(folder / "sweep.h5", "/sweep/optimum") || !fs::exists(folder / "patient.log"))
+  const auto has = [](const char* object) { return [object](const h5::File& f) { return f.exists(object); }; };
+  if (!holds(folder / "model.h5", has("/model")) || !holds(folder / "result.h5", has("/analysis")) ||
+      !holds(folder / "sweep.h5", holds_complete_sweep) || !fs::exists(folder / "patient.log"))
     return std::nullopt;
   return r;
 }

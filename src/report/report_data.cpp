@@ -12,6 +12,7 @@
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
 #include "coxa/sweep.hpp"
+#include "coxa/sweep_file.hpp"
 
 namespace coxa::report {
 
@@ -43,12 +44,6 @@ Config config_of(const h5::File& file) {
 }
 
 Coverage nan_coverage() { return Coverage{kNaN, kNaN, kNaN, kNaN}; }
-
-double grid_value(const h5::File& f, const std::string& path, std::size_t index) {
-  if (!f.exists(path)) return kNaN;
-  const auto a = f.read_f64(path);
-  return index < a.data.size() ? a.data[index] : kNaN;
-}
 
 PoseMap make_map(const ReportData& d, const std::string& title, const Pose& pose) {
   PoseMap m;
@@ -106,7 +101,7 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
   ReportData d;
   d.source = result_h5;
   const h5::File f = h5::File::open_read(result_h5);
-  const bool is_sweep = f.exists("/sweep/peak_pressure_mpa");
+  const bool is_sweep = holds_sweep(f);
   const bool is_analysis = f.exists("/analysis/pressure_mpa");
   if (!is_sweep && !is_analysis)
     throw InputError(fmt::format("{}: neither a sweep (/sweep) nor an analysis result (/analysis); "
@@ -140,44 +135,28 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
   const Coverage pre = d.model.coverage.value_or(nan_coverage());
 
   if (is_sweep) {
+    const SweepFileSummary sum = read_sweep_summary(f);
     SweepGrid g;
-    g.anterior_deg = f.read_f64("/sweep/anterior_deg").data;
-    g.lateral_deg = f.read_f64("/sweep/lateral_deg").data;
-    g.peak_pressure_mpa = f.read_f64("/sweep/peak_pressure_mpa").data;
-    if (f.exists("/sweep/low_pressure_zone")) {
-      g.low_pressure_zone = f.read_u8("/sweep/low_pressure_zone").data;
-      g.zone_margin_pct = f.attr_double("/sweep/low_pressure_zone", "margin_pct").value_or(kNaN);
-    }
-    g.low_pressure_zone.resize(g.peak_pressure_mpa.size(), 0);
-    g.optimum_found = f.attr_double("/sweep/optimum", "found").value_or(0) != 0 &&
-                      f.attr_double("/sweep/optimum", "anterior_deg").has_value();
-    if (g.optimum_found) {
-      g.optimum_anterior_deg = *f.attr_double("/sweep/optimum", "anterior_deg");
-      g.optimum_lateral_deg = *f.attr_double("/sweep/optimum", "lateral_deg");
-      g.optimum_peak_pressure_mpa = f.attr_double("/sweep/optimum", "peak_pressure_mpa").value_or(kNaN);
-      std::size_t ia = 0, il = 0;
-      for (std::size_t i = 0; i < g.anterior_deg.size(); ++i)
-        if (std::abs(g.anterior_deg[i] - g.optimum_anterior_deg) < std::abs(g.anterior_deg[ia] - g.optimum_anterior_deg)) ia = i;
-      for (std::size_t j = 0; j < g.lateral_deg.size(); ++j)
-        if (std::abs(g.lateral_deg[j] - g.optimum_lateral_deg) < std::abs(g.lateral_deg[il] - g.optimum_lateral_deg)) il = j;
-      g.optimum_index = ia * g.lateral_deg.size() + il;
-    }
-    g.has_fields = f.exists("/sweep/pressure_mpa");
-    if (g.has_fields) {
-      const auto a = f.read_f64("/sweep/pressure_mpa");
-      g.fields.assign(a.data.begin(), a.data.end());
-    }
+    g.anterior_deg = sum.anterior_deg;
+    g.lateral_deg = sum.lateral_deg;
+    g.peak_pressure_mpa = sum.peak_pressure_mpa;
+    g.low_pressure_zone = sum.low_pressure_zone;
+    g.zone_margin_pct = sum.zone_margin_pct;
+    g.optimum_found = sum.optimum_found;
+    g.optimum_anterior_deg = sum.optimum_anterior_deg;
+    g.optimum_lateral_deg = sum.optimum_lateral_deg;
+    g.optimum_peak_pressure_mpa = sum.optimum_peak_pressure_mpa;
+    g.optimum_index = sum.optimum_index;
+    g.has_fields = sum.has_fields;
+    if (g.has_fields) g.fields = read_sweep_fields(f);
 
     d.before = make_map(d, "before the osteotomy", Pose{});
     recompute(d, d.before);
     // The unmoved pose's coverage by the sweep's own measure (so before and after compare),
     // else the model's pre-operative coverage.
     d.before.coverage = pre;
-    for (auto [name, field] : {std::pair{"lce_deg", &Coverage::lce_deg}, std::pair{"ace_deg", &Coverage::ace_deg},
-                               std::pair{"head_coverage_pct", &Coverage::head_coverage_pct}}) {
-      const double v = f.attr_double("/sweep/baseline", name).value_or(kNaN);
-      if (std::isfinite(v)) d.before.coverage.*field = v;
-    }
+    for (auto field : {&Coverage::lce_deg, &Coverage::ace_deg, &Coverage::head_coverage_pct})
+      if (std::isfinite(sum.baseline_coverage.*field)) d.before.coverage.*field = sum.baseline_coverage.*field;
     if (g.optimum_found) {
       Pose p;
       p.anterior_deg = g.optimum_anterior_deg;
@@ -190,14 +169,14 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
         mark_dropped(d, m);
         m.source = "stored in the file (/sweep/pressure_mpa)";
         m.peak_pressure_mpa = g.optimum_peak_pressure_mpa;
-        m.mean_pressure_mpa = grid_value(f, "/sweep/mean_pressure_mpa", g.optimum_index);
-        m.contact_area_mm2 = grid_value(f, "/sweep/contact_area_mm2", g.optimum_index);
+        m.mean_pressure_mpa = read_sweep_value(f, "mean_pressure_mpa", g.optimum_index);
+        m.contact_area_mm2 = read_sweep_value(f, "contact_area_mm2", g.optimum_index);
       } else {
         recompute(d, m);
       }
-      m.coverage.lce_deg = grid_value(f, "/sweep/lce_deg", g.optimum_index);
-      m.coverage.ace_deg = grid_value(f, "/sweep/ace_deg", g.optimum_index);
-      m.coverage.head_coverage_pct = grid_value(f, "/sweep/head_coverage_pct", g.optimum_index);
+      m.coverage.lce_deg = read_sweep_value(f, "lce_deg", g.optimum_index);
+      m.coverage.ace_deg = read_sweep_value(f, "ace_deg", g.optimum_index);
+      m.coverage.head_coverage_pct = read_sweep_value(f, "head_coverage_pct", g.optimum_index);
       d.optimum = std::move(m);
     } else {
       d.notes.push_back("the sweep found no optimum (no pose gave an answer within the constraints)");

@@ -6,16 +6,17 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
-#include "cli/common.hpp"
 #include "cohort/manifest.hpp"
 #include "cohort/patient_result.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 struct CohortContext {
   std::filesystem::path out_dir;
-  GlobalOptions global;              // --config and --set shared by every row
+  std::string config_file;           // --config shared by every row ("" = none)
+  std::vector<std::string> overrides;  // --set shared by every row, before the row's own
   std::string backend = "auto";      // sweep backend: auto | cpu | cuda
   int threads = 1;                   // CPU threads for one patient's segmentation and sweep
   bool resume = false;               // skip patients whose folder is complete and valid
@@ -30,4 +31,4 @@ std::string clean_reason(std::string text, const std::filesystem::path& ct);
 // patient's leftover temporaries.
 cohort::PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortContext& ctx);
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "cli/json_writer.hpp"
+#include "io/json_writer.hpp"
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
 #include "coxa/coverage.hpp"
 #include "coxa/optimum.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 enum class ProgressStyle { none, log_lines, bar };
 
@@ -50,4 +50,4 @@ JsonObject optimum_json(const SweepOptimum& optimum);
 // in the file and counted, never thrown.
 SweepCaseResult run_sweep_case(const SweepCaseRequest& request);
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,4 +1,4 @@
-#include "cli/cohort_patient.hpp"
+#include "pipeline/cohort_patient.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "cli/analysis_summary.hpp"
-#include "cli/prepare_ct.hpp"
-#include "cli/sweep_case.hpp"
+#include "pipeline/analysis.hpp"
+#include "pipeline/prepare_ct.hpp"
+#include "pipeline/sweep_case.hpp"
 #include "cohort/patient_folder.hpp"
 #include "cohort/patient_log.hpp"
 #include "coxa/atomic_path.hpp"
@@ -20,8 +20,9 @@
 #include "coxa/hdf5_file.hpp"
 #include "coxa/joint_model.hpp"
 #include "coxa/model_file.hpp"
+#include "coxa/sweep_file.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 namespace fs = std::filesystem;
 using cohort::PatientResult;
@@ -48,14 +49,14 @@ std::string clean_reason(std::string text, const fs::path& ct) {
 namespace {
 
 // The row's config: the cohort's --config and --set, then body_mass_kg, then its own columns.
-Config row_config(const cohort::ManifestRow& row, const GlobalOptions& g,
+Config row_config(const cohort::ManifestRow& row, const CohortContext& ctx,
                   std::vector<std::string>& overrides) {
-  overrides = g.overrides;
+  overrides = ctx.overrides;
   if (row.body_mass_kg.empty()) throw ConfigError("body_mass_kg is empty");
   overrides.push_back("load.body_mass_kg=" + row.body_mass_kg);
   overrides.insert(overrides.end(), row.overrides.begin(), row.overrides.end());
   std::optional<fs::path> file;
-  if (!g.config_file.empty()) file = g.config_file;
+  if (!ctx.config_file.empty()) file = ctx.config_file;
   try {
     return load_config(file, overrides);
   } catch (const ConfigError& e) {
@@ -64,11 +65,6 @@ Config row_config(const cohort::ManifestRow& row, const GlobalOptions& g,
                                   "applied as overrides): {}",
                                   row.line, e.what()));
   }
-}
-
-double at(const h5::File& f, const std::string& path, std::size_t index) {
-  const auto a = f.read_f64(path);
-  return index < a.data.size() ? a.data[index] : std::nan("");
 }
 
 // Fills the result from the sweep (coverage before = the sweep's own measure of the unmoved
@@ -90,9 +86,9 @@ void fill_from_sweep(PatientResult& r, const SweepCaseResult& s, const fs::path&
   r.optimal_lateral_deg = s.optimum.lateral_deg;
   r.reduction_pct = s.reduction_pct;
   const h5::File f = h5::File::open_read(sweep_h5);
-  r.lce_deg_after = at(f, "/sweep/lce_deg", s.optimum.index);
-  r.ace_deg_after = at(f, "/sweep/ace_deg", s.optimum.index);
-  r.head_coverage_pct_after = at(f, "/sweep/head_coverage_pct", s.optimum.index);
+  r.lce_deg_after = read_sweep_value(f, "lce_deg", s.optimum.index);
+  r.ace_deg_after = read_sweep_value(f, "ace_deg", s.optimum.index);
+  r.head_coverage_pct_after = read_sweep_value(f, "head_coverage_pct", s.optimum.index);
 }
 
 }  // namespace
@@ -113,7 +109,7 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
   } catch (const std::exception&) {
   }
   try {
-    config = row_config(row, ctx.global, overrides);
+    config = row_config(row, ctx, overrides);
     r.body_mass_kg = config->load.body_mass_kg;
     side_from_string(row.side);
     r.inputs_key = cohort::fingerprint(row.ct.string() + "\n" + row.side + "\n" +
@@ -140,13 +136,10 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
       stage = "prepare";
       if (row.ct.empty()) throw InputError("the manifest names no CT");
       if (!fs::exists(row.ct)) throw InputError("the CT file or folder does not exist");
-      GlobalOptions g = ctx.global;
-      g.overrides = overrides;
-      g.json = false;
-      g.quiet = true;
-      g.threads = ctx.threads;
       const fs::path model_path = folder.temp() / "model.h5";
-      run_prepare_ct(CtPrepareRequest{row.ct.string(), "", row.side, model_path.string()}, g);
+      CtPrepareRequest prepare{row.ct.string(), "", row.side, model_path.string()};
+      prepare.threads = ctx.threads;
+      prepare_ct(prepare, *config);
       if (ctx.prepared) ctx.prepared();  // the CT and its labels are out of memory now
       r.prepare_seconds = since(t0);
 
@@ -195,4 +188,4 @@ PatientResult run_cohort_patient(const cohort::ManifestRow& row, const CohortCon
   return r;
 }
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,4 +1,5 @@
-#include "cli/sweep_writer.hpp"
+// The /sweep group's writer and reader (coxa/sweep_file.hpp).
+#include "coxa/sweep_file.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +9,7 @@
 
 #include "coxa/error.hpp"
 
-namespace coxa::cli {
+namespace coxa {
 
 namespace {
 
@@ -174,4 +175,57 @@ std::vector<std::uint8_t> SweepWriter::write_result(const SweepOptimum& opt, con
   return zone;
 }
 
-}  // namespace coxa::cli
+bool holds_sweep(const h5::File& file) { return file.exists(at(kFloat[0].name)); }
+
+bool holds_complete_sweep(const h5::File& file) {
+  return holds_sweep(file) && file.exists("/sweep/optimum");
+}
+
+SweepFileSummary read_sweep_summary(const h5::File& f) {
+  if (!holds_sweep(f)) throw InputError("the file holds no sweep (/sweep/peak_pressure_mpa)");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  SweepFileSummary g;
+  g.anterior_deg = f.read_f64("/sweep/anterior_deg").data;
+  g.lateral_deg = f.read_f64("/sweep/lateral_deg").data;
+  g.peak_pressure_mpa = f.read_f64(at(kFloat[0].name)).data;
+  if (f.exists("/sweep/low_pressure_zone")) {
+    g.low_pressure_zone = f.read_u8("/sweep/low_pressure_zone").data;
+    g.zone_margin_pct = f.attr_double("/sweep/low_pressure_zone", "margin_pct").value_or(nan);
+  }
+  g.low_pressure_zone.resize(g.peak_pressure_mpa.size(), 0);
+  g.optimum_found = f.attr_double("/sweep/optimum", "found").value_or(0) != 0 &&
+                    f.attr_double("/sweep/optimum", "anterior_deg").has_value();
+  if (g.optimum_found) {
+    g.optimum_anterior_deg = *f.attr_double("/sweep/optimum", "anterior_deg");
+    g.optimum_lateral_deg = *f.attr_double("/sweep/optimum", "lateral_deg");
+    g.optimum_peak_pressure_mpa = f.attr_double("/sweep/optimum", "peak_pressure_mpa").value_or(nan);
+    // The grid pose nearest the optimum's angles (they are grid values, stored as doubles).
+    std::size_t ia = 0, il = 0;
+    for (std::size_t i = 0; i < g.anterior_deg.size(); ++i)
+      if (std::abs(g.anterior_deg[i] - g.optimum_anterior_deg) < std::abs(g.anterior_deg[ia] - g.optimum_anterior_deg)) ia = i;
+    for (std::size_t j = 0; j < g.lateral_deg.size(); ++j)
+      if (std::abs(g.lateral_deg[j] - g.optimum_lateral_deg) < std::abs(g.lateral_deg[il] - g.optimum_lateral_deg)) il = j;
+    g.optimum_index = ia * g.lateral_deg.size() + il;
+  }
+  g.baseline_coverage = Coverage{nan, nan, nan, nan};
+  g.baseline_coverage.lce_deg = f.attr_double("/sweep/baseline", "lce_deg").value_or(nan);
+  g.baseline_coverage.ace_deg = f.attr_double("/sweep/baseline", "ace_deg").value_or(nan);
+  g.baseline_coverage.head_coverage_pct = f.attr_double("/sweep/baseline", "head_coverage_pct").value_or(nan);
+  g.has_fields = f.exists("/sweep/pressure_mpa");
+  return g;
+}
+
+double read_sweep_value(const h5::File& f, const std::string& quantity, std::size_t flat_index) {
+  const std::string path = "/sweep/" + quantity;
+  if (!f.exists(path)) return std::numeric_limits<double>::quiet_NaN();
+  const auto a = f.read_f64(path);
+  return flat_index < a.data.size() ? a.data[flat_index] : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<float> read_sweep_fields(const h5::File& f) {
+  if (!f.exists("/sweep/pressure_mpa")) return {};
+  const auto a = f.read_f64("/sweep/pressure_mpa");
+  return std::vector<float>(a.data.begin(), a.data.end());
+}
+
+}  // namespace coxa

@@ -1,4 +1,4 @@
-#include "cli/analysis_summary.hpp"
+#include "pipeline/analysis.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -7,7 +7,7 @@
 #include "coxa/hdf5_file.hpp"
 #include "coxa/model_file.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 AnalysisRun analyze_model(const JointModel& model, const Config& config,
                           const std::filesystem::path& out, const std::string& command) {
@@ -69,4 +69,4 @@ void log_analysis(const AnalysisRun& run) {
                r.equilibrium_residual, run.seconds);
 }
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

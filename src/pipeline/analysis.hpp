@@ -1,14 +1,15 @@
-// Shared by analyze and demo: run one analysis and write result.h5; print the summary.
+// The "analyze" use case (`coxa analyze`, the demo, every cohort patient): solve the unmoved
+// pose and write result.h5; its summary for --json and the log.
 #pragma once
 #include <filesystem>
 #include <string>
 
-#include "cli/json_writer.hpp"
+#include "io/json_writer.hpp"
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
 #include "coxa/joint_model.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 struct AnalysisRun {
   ContactResult result;
@@ -23,4 +24,4 @@ AnalysisRun analyze_model(const JointModel& model, const Config& config,
 JsonObject analysis_json(const AnalysisRun& run);
 void log_analysis(const AnalysisRun& run);
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

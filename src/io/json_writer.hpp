@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace coxa::cli {
+namespace coxa {
 
 class JsonObject {
  public:
@@ -57,4 +57,4 @@ class JsonObject {
   std::string body_;
 };
 
-}  // namespace coxa::cli
+}  // namespace coxa

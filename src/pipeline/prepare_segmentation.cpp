@@ -1,4 +1,4 @@
-#include "cli/prepare_segmentation.hpp"
+#include "pipeline/prepare_segmentation.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -7,7 +7,7 @@
 #include "coxa/error.hpp"
 #include "coxa/segmentation.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 namespace {
 
@@ -16,11 +16,11 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 PreparedLabels segment_with_coxa(const CtImage& ct, const LabelImportOptions& options,
-                                 const Config& config, const GlobalOptions& g) {
+                                 const Config& config) {
   SegmentationOptions seg_options;
   seg_options.bone_threshold_hu = config.segmentation.bone_threshold_hu;
   seg_options.side = options.side;
-  seg_options.threads = g.threads;
+  seg_options.threads = options.threads;
   SegmentationReport report;
   const auto t0 = std::chrono::steady_clock::now();
   PreparedLabels out;
@@ -87,10 +87,10 @@ PreparedLabels import_with(const CtImage& ct, const CtPrepareRequest& req,
 
 }  // namespace
 
-LabelImportOptions label_import_options(const CtPrepareRequest& req, const GlobalOptions& g) {
+LabelImportOptions label_import_options(const CtPrepareRequest& req) {
   LabelImportOptions options;
   options.side = side_from_string(req.side);
-  options.threads = g.threads;
+  options.threads = req.threads;
   if (!req.label_options.empty() && req.labels.empty())
     throw ConfigError("prepare: --label chooses labels of an external segmentation; expected it "
                       "together with --labels SEG");
@@ -99,10 +99,9 @@ LabelImportOptions label_import_options(const CtPrepareRequest& req, const Globa
 }
 
 PreparedLabels segment_or_import(const CtImage& ct, const CtPrepareRequest& req,
-                                 const LabelImportOptions& options, const Config& config,
-                                 const GlobalOptions& g) {
-  return req.labels.empty() ? segment_with_coxa(ct, options, config, g)
+                                 const LabelImportOptions& options, const Config& config) {
+  return req.labels.empty() ? segment_with_coxa(ct, options, config)
                             : import_with(ct, req, options);
 }
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,4 +1,5 @@
-#include "cli/prepare_ct.hpp"
+// prepare_ct (pipeline/prepare_ct.hpp).
+#include "pipeline/prepare_ct.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -7,8 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "cli/json_writer.hpp"
-#include "cli/prepare_segmentation.hpp"
+#include "pipeline/prepare_segmentation.hpp"
 #include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
@@ -17,7 +17,7 @@
 #include "coxa/model_file.hpp"
 #include "coxa/model_quality.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -72,9 +72,8 @@ JsonObject quality_json(const ModelQuality& q) {
 }
 }  // namespace
 
-int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
-  const Config config = resolve_config(g);
-  const LabelImportOptions label_options = label_import_options(req, g);
+JsonObject prepare_ct(const CtPrepareRequest& req, const Config& config) {
+  const LabelImportOptions label_options = label_import_options(req);
   const auto t0 = std::chrono::steady_clock::now();
   CtReadOptions read_options;
   if (!req.series.empty()) read_options.series_uid = req.series;
@@ -85,13 +84,13 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
                ct.metadata.format, dims[0], dims[1], dims[2], ct.hu.geometry.spacing_mm.x(),
                ct.hu.geometry.spacing_mm.y(), ct.hu.geometry.spacing_mm.z(), t_read);
 
-  const PreparedLabels segmentation = segment_or_import(ct, req, label_options, config, g);
+  const PreparedLabels segmentation = segment_or_import(ct, req, label_options, config);
   const LabelVolume& labels = segmentation.labels;
 
   const auto t_app = std::chrono::steady_clock::now();
   PelvicLandmarkOptions app_options;
   app_options.bone_threshold_hu = config.segmentation.bone_threshold_hu;
-  app_options.threads = g.threads;
+  app_options.threads = req.threads;
   const PelvicLandmarkSearch pelvis = find_pelvic_landmarks(ct.hu, app_options);
   spdlog::info("anterior pelvic plane's landmarks {} ({:.2f} s)",
                pelvis.landmarks ? "found" : "not found", seconds_since(t_app));
@@ -151,9 +150,8 @@ int run_prepare_ct(const CtPrepareRequest& req, const GlobalOptions& g) {
   else
     j.null("pelvic_landmarks").str("frame_fallback_reason", model.frame_fallback_reason);
   j.num("seconds", seconds_since(t0));
-  print_json(g, j.text());
   spdlog::info("wrote {} ({:.2f} s in all)", req.out, seconds_since(t0));
-  return 0;
+  return j;
 }
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,14 +1,13 @@
 // The segmentation step of `coxa prepare CT`: coxa's own (segment_hip), or an external label
 // file's (--labels SEG, import_labels), with what the model file and --json record about it.
 #pragma once
-#include "cli/common.hpp"
-#include "cli/json_writer.hpp"
-#include "cli/prepare_ct.hpp"
+#include "io/json_writer.hpp"
+#include "pipeline/prepare_ct.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/label_import.hpp"
 #include "coxa/model_file.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 struct PreparedLabels {
   LabelVolume labels;
@@ -19,10 +18,9 @@ struct PreparedLabels {
 
 // The --label options of `request` (and that they come with --labels); ConfigError (exit 2)
 // when malformed. Called before any file is read.
-LabelImportOptions label_import_options(const CtPrepareRequest& request, const GlobalOptions& global);
+LabelImportOptions label_import_options(const CtPrepareRequest& request);
 
 PreparedLabels segment_or_import(const CtImage& ct, const CtPrepareRequest& request,
-                                 const LabelImportOptions& label_options, const Config& config,
-                                 const GlobalOptions& global);
+                                 const LabelImportOptions& label_options, const Config& config);
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,5 +1,5 @@
-// run_sweep_case (cli/sweep_case.hpp): the body of `coxa sweep`, shared with demo and cohort.
-#include "cli/sweep_case.hpp"
+// run_sweep_case (pipeline/sweep_case.hpp): the body of `coxa sweep`, shared with demo and cohort.
+#include "pipeline/sweep_case.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -11,8 +11,8 @@
 #include <limits>
 #include <optional>
 
-#include "cli/json_writer.hpp"
-#include "cli/sweep_writer.hpp"
+#include "io/json_writer.hpp"
+#include "coxa/sweep_file.hpp"
 #include "coxa/backend.hpp"
 #include "coxa/error.hpp"
 #include "coxa/hdf5_file.hpp"
@@ -20,7 +20,7 @@
 #include "coxa/pose_coverage.hpp"
 #include "coxa/sweep.hpp"
 
-namespace coxa::cli {
+namespace coxa::pipeline {
 
 namespace {
 
@@ -160,4 +160,4 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   return res;
 }
 
-}  // namespace coxa::cli
+}  // namespace coxa::pipeline

@@ -1,0 +1,96 @@
+// prepare_mesh (pipeline/prepare_mesh.hpp).
+#include "pipeline/prepare_mesh.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include "coxa/atomic_path.hpp"
+#include "coxa/error.hpp"
+#include "coxa/hdf5_file.hpp"
+#include "coxa/model_file.hpp"
+#include "coxa/prepare.hpp"
+
+namespace coxa::pipeline {
+
+namespace {
+
+HeadSphere parse_head_sphere(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      std::size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      throw ConfigError(fmt::format("--head-sphere '{}': '{}' is not a number; expected X,Y,Z,R "
+                                    "in mm", text, item));
+    }
+  }
+  if (v.size() != 4)
+    throw ConfigError(fmt::format("--head-sphere '{}' has {} values; expected 4 (X,Y,Z,R in mm)",
+                                  text, v.size()));
+  return HeadSphere{Eigen::Vector3d(v[0], v[1], v[2]), v[3]};
+}
+
+}  // namespace
+
+JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
+  MeshPrepareInput input;
+  input.side = side_from_string(o.side);
+  input.frame = mesh_frame_from_string(o.mesh_frame);
+  if (o.femoral_head.empty() == o.head_sphere.empty())
+    throw ConfigError("prepare: give exactly one of --femoral-head MESH or --head-sphere X,Y,Z,R");
+  if (o.acetabulum.empty())
+    throw ConfigError("prepare: give a CT (INPUT) or segmented surfaces (--acetabulum MESH with "
+                      "--femoral-head MESH or --head-sphere X,Y,Z,R)");
+  input.acetabulum = read_mesh(o.acetabulum);
+  input.description = "acetabulum " + std::filesystem::path(o.acetabulum).filename().string();
+  if (!o.femoral_head.empty()) {
+    input.femoral_head = read_mesh(o.femoral_head);
+    input.description +=
+        ", femoral head " + std::filesystem::path(o.femoral_head).filename().string();
+  } else {
+    input.head_sphere = parse_head_sphere(o.head_sphere);
+    input.description += ", head sphere " + o.head_sphere;
+  }
+  PrepareReport report;
+  const JointModel model = prepare_from_meshes(input, config.joint_surface, &report);
+  spdlog::info("{} of {} acetabular triangles are springs ({} hidden from the head, {} oblique, "
+               "{} without head below, {} gap out of range)",
+               report.springs, report.input_triangles, report.hidden_from_head, report.oblique,
+               report.no_head_below, report.gap_out_of_range);
+  spdlog::info("femoral head radius {:.2f} mm; thickness min/median/max {:.2f}/{:.2f}/{:.2f} mm",
+               model.head_radius_mm, report.thickness_min_mm, report.thickness_median_mm,
+               report.thickness_max_mm);
+  h5::AtomicPath target(o.out);
+  {
+    h5::File file = h5::File::create(target.temp());
+    write_provenance(file, FileProvenance{to_toml(config), "cpu", "cpu", "prepare"});
+    write_model(file, model);
+    file.close();
+  }
+  target.commit();
+  const Eigen::Vector3d c = model.hip_to_patient.block<3, 1>(0, 3);
+  JsonObject j;
+  j.str("model", o.out)
+      .integer("input_triangles", static_cast<long long>(report.input_triangles))
+      .integer("springs", static_cast<long long>(report.springs))
+      .array("head_center_patient_mm", {c.x(), c.y(), c.z()})
+      .num("head_radius_mm", model.head_radius_mm)
+      .num("thickness_median_mm", report.thickness_median_mm)
+      .num("thickness_min_mm", report.thickness_min_mm)
+      .num("thickness_max_mm", report.thickness_max_mm)
+      .str("side", to_string(model.side))
+      .str("frame_source", model.frame_source)
+      .str("frame_fallback_reason", model.frame_fallback_reason);
+  spdlog::info("wrote {}", o.out);
+  return j;
+}
+
+}  // namespace coxa::pipeline
