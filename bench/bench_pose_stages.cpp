@@ -67,7 +67,7 @@ void time_one_pose(const coxa::detail::PoseTablesView& v, const coxa::detail::Po
   }
   d::PoseTotals out;
   d::loop_end(v, L, out);
-  if (out.status != d::kPoseOk) return;
+  if (out.status != coxa::SolveStatus::ok) return;
   t0 = Clock::now();
   for (int e0 = 0; e0 < v.n; e0 += scan_tile)
     d::loop_pressures(v, f, b, L, e0, std::min(v.n, e0 + scan_tile), nullptr, nullptr, nullptr);

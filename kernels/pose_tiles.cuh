@@ -230,7 +230,7 @@ __device__ inline void lockstep_finish(const detail::PoseTablesView& v, const Po
                                        LockstepShared& smem, detail::PoseTotals* totals, float* fields) {
   detail::PoseTotals out;
   if (th.live) detail::loop_end(v, L, out);
-  const bool ok = th.live && out.status == detail::kPoseOk;
+  const bool ok = th.live && out.status == SolveStatus::ok;
   float* field = ok ? pose_field(fields, v, th.q) : nullptr;
   for_each_strain_tile(v, smem.b, [&](const detail::PoseTablesView& t, int e0, int e1) {
     if (ok) detail::loop_pressures(t, th.frame, th.bits, L, e0, e1, nullptr, nullptr, field);

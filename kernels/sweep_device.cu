@@ -46,7 +46,7 @@ weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses
   tiled_pose_weights(v, th.frame, th.bits, sums, th.live, tile);
   if (!th.live) return;
   detail::PoseTotals t;
-  t.status = detail::kPoseOk;
+  t.status = SolveStatus::ok;
   double sum = 0.0;
   for (int i = 0; i < 21; ++i) sum += sums.k_move[i] + sums.k_fix[i] + sums.c_move[i] + sums.c_fix[i];
   t.peak_pressure_mpa = sum;

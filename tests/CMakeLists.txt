@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB COXA_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
-add_executable(coxa_unit_tests ${COXA_UNIT_TESTS})
+add_executable(coxa_unit_tests ${COXA_UNIT_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/reference_contact_solver.cpp)
 target_include_directories(coxa_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests
                                                    ${HDF5_INCLUDE_DIRS})
 target_link_libraries(coxa_unit_tests PRIVATE coxa_segmentation coxa_core GTest::gtest_main

@@ -10,21 +10,10 @@
 
 #include "coxa/config.hpp"
 #include "coxa/joint_model.hpp"
+#include "coxa/solve_status.hpp"
 
 namespace coxa {
 
-// Per-solve outcome. Stored as an integer enum in HDF5 with the names as an attribute; the
-// numbers are part of the file format and never change meaning.
-enum class SolveStatus : std::int32_t {
-  ok = 0,
-  no_contact = 1,           // every spring went into tension: the load pulls the joint apart
-  zero_stiffness_mode = 2,  // the contact cannot resist some motion (e.g. normal springs on a
-                            // sphere with rotations free): the answer would be arbitrary
-  singular = 3,             // the stiffness matrix could not be factored
-  not_converged = 4,        // the active set still changed after solver.max_iterations
-  cycling = 5,              // the active set returned to an earlier state
-  no_springs = 6,           // the pose has no candidate triangle at all
-};
 std::string to_string(SolveStatus s);
 // "0:ok,1:no_contact,..." — the attribute stored beside every status dataset.
 std::string solve_status_names();
@@ -40,7 +29,7 @@ struct MechanicsParams {
   Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
   Eigen::Vector3d force_point_mm{0, 0, 0};  // its point of application, hip frame
   int max_iterations = 100;
-  PruneUpdate update = PruneUpdate::reassemble;
+  PruneUpdate update = PruneUpdate::reassemble;  // solve_contact only (detail::SumsUpdate)
   double zero_mode_ratio = 1e-6;
   double contact_tolerance = 1e-4;  // relative to max |delta_n|, see SolverConfig
 };

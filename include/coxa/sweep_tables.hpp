@@ -26,6 +26,8 @@ struct SweepTables {
   std::vector<std::uint64_t> set_key;
   std::vector<std::int32_t> model_index;
   detail::PoseTablesView scalars;  // the scalar parameters (pointers unset)
+  double ks_h = 0;  // shear stiffness per area times h, MPa (0 for normal springs): the
+                    // single analysis's shear stresses (the sweep reports none)
 
   // The tables with pointers into this object's vectors (host memory).
   detail::PoseTablesView view() const;

@@ -1,10 +1,11 @@
-// The active-set contact solve of one pose (physics.md section 3).
+// The single analysis of one pose (physics.md section 3): the shared per-pose code of the sweep
+// (include/coxa/detail/pose_solve.hpp - the same active-set loop, pruning rule, cycle handling
+// and statuses) run on the host over the tables of the unmoved model, every triangle a spring.
 //
 // Start with every spring active; solve K_active U = F; deactivate active springs in tension
 // and re-activate inactive springs that the new displacement would compress; repeat until the
-// set is unchanged. Unlike the seed's remove-only loop this reaches the true unilateral
-// solution (no removed spring would be compressed). Cycling (a set seen before) and the
-// iteration cap are reported as statuses, as are a separating load and zero-stiffness modes.
+// set is unchanged. The outputs only a single analysis reports (shear stresses, transmitted
+// force, equilibrium residual) are computed here from the final set and displacement.
 #include "coxa/contact_solver.hpp"
 
 #include <fmt/format.h>
@@ -12,13 +13,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
-#include <unordered_set>
 
-#include "coxa/detail/cholesky.hpp"
-#include "coxa/detail/packed_sym6.hpp"
-#include "mechanics/element_table.hpp"
-#include "mechanics/stiffness_check.hpp"
+#include "coxa/error.hpp"
+#include "coxa/osteotomy.hpp"
+#include "coxa/sweep_tables.hpp"
 
 namespace coxa {
 
@@ -47,136 +45,142 @@ std::string solve_status_names() {
 namespace {
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
-using mechanics::ElementTable;
 
-// Assembles the packed stiffness of the active springs.
-void assemble(const ElementTable& t, const std::vector<std::uint8_t>& active, double* k) {
-  std::fill(k, k + detail::packed6_size, 0.0);
-  for (std::size_t e = 0; e < active.size(); ++e) {
-    if (!active[e]) continue;
-    const double* ke = t.stiffness[e].data();
-    for (int i = 0; i < detail::packed6_size; ++i) k[i] += ke[i];
+// The tables of the model as it is: the reference point G as the rotation centre, no moving
+// rows (rows in model order), solved at the identity pose.
+SweepTables unmoved_tables(const JointModel& model, const MechanicsParams& p) {
+  Fragment fixed;
+  fixed.cut.center_mm = model.pelvis_reference_mm;
+  fixed.triangle_moves.assign(model.surface.size(), 0);
+  SweepTables t = build_sweep_tables(model, fixed, p, JointSurfaceConfig{});
+  t.scalars.sums_update = p.update == PruneUpdate::subtract ? detail::kSumsMove : detail::kSumsRebuild;
+  return t;
+}
+
+// Every triangle's spring weight 1/h - the constant thickness, or the measured one raised to
+// min_thickness_mm (the sweep's rule, detail::weight_of_gap) - whatever its gap or facing:
+// the model's joint surface is the contact.
+std::vector<double> unmoved_weights(const JointSurface& s, const detail::PoseTablesView& v,
+                                    const MechanicsParams& p) {
+  std::vector<double> w(s.size());
+  if (!p.constant_thickness_mm && s.size() > 0 && s.thickness_mm.size() != s.size())
+    throw InputError("joint model: no measured thickness; set material.thickness to a number");
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    const double measured = p.constant_thickness_mm ? 0.0 : s.thickness_mm[e];
+    w[e] = detail::weight_of_gap(v, measured);
+    const double h = std::isnan(measured) ? measured : 1.0 / w[e];
+    if (!(h > 0.0) || !std::isfinite(h))
+      throw InputError(fmt::format("joint model: triangle {} has thickness {} mm; expected > 0",
+                                   e, h));
   }
+  return w;
 }
 
-// Adds sign * K_e to k for every spring whose state differs between `from` and `to`.
-void update_by_difference(const ElementTable& t, const std::vector<std::uint8_t>& from,
-                          const std::vector<std::uint8_t>& to, double* k) {
-  for (std::size_t e = 0; e < from.size(); ++e) {
-    if (from[e] == to[e]) continue;
-    const double sign = to[e] ? 1.0 : -1.0;
-    const double* ke = t.stiffness[e].data();
-    for (int i = 0; i < detail::packed6_size; ++i) k[i] += sign * ke[i];
+// What solve_contact needs of the shared loop beyond its totals (detail::NoPoseTrace says when
+// each is called): the zero-mode ratio of the last pass checked, the springs brought back,
+// the final displacement.
+struct ContactTrace {
+  ContactResult& r;
+  Vec6 u = Vec6::Zero();
+
+  void pass_begun(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                  const detail::PoseSums& s, const detail::PoseLoop& L) {
+    if (L.it <= v.max_iterations) r.stiffness_ratio = detail::pose_zero_mode_ratio(v, f, s);
   }
-}
-
-// Solves the n x n leading block of packed k for the load wrench; false if not SPD.
-bool solve_dofs(const double* packed, int n, const Vec6& load, Vec6& u) {
-  double full6[36];
-  detail::unpack_sym(packed, 6, full6);
-  double a[36];
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) a[i * n + j] = full6[i * 6 + j];
-  if (!detail::cholesky_factor(a, n)) return false;
-  double b[6];
-  for (int i = 0; i < n; ++i) b[i] = load[i];
-  detail::cholesky_solve(a, n, b);
-  u.setZero();
-  for (int i = 0; i < n; ++i) u[i] = b[i];
-  return std::isfinite(u.squaredNorm());
-}
-
-// Normal relative displacement at every centroid: n . (u + theta x r), mm (> 0: compression).
-void normal_gaps(const JointSurface& s, const ElementTable& t, const Vec6& u,
-                 std::vector<double>& delta_n) {
-  const Eigen::Vector3d tr = u.head<3>(), th = u.tail<3>();
-  for (std::size_t e = 0; e < s.size(); ++e)
-    delta_n[e] = s.normal[e].dot(tr + th.cross(t.centroid_offset[e]));
-}
-
-// Reduces `next` to `active` with only its largest change kept: the one spring, among those
-// whose state would change, with the largest |delta_n| (a principal-pivoting step).
-void keep_largest_change(const std::vector<std::uint8_t>& active,
-                         const std::vector<double>& delta_n, std::vector<std::uint8_t>& next) {
-  std::size_t worst = active.size();
-  double worst_violation = -1.0;
-  for (std::size_t e = 0; e < active.size(); ++e)
-    if (next[e] != active[e] && std::abs(delta_n[e]) > worst_violation) {
-      worst_violation = std::abs(delta_n[e]);
-      worst = e;
+  void moving(const detail::PoseTablesView& v, const detail::PoseBits& bits, const detail::PoseLoop& L) {
+    int was = 0;
+    for (int wi = 0; wi < detail::bit_words(v.n); ++wi) {
+      const std::uint32_t act = bits.active[wi * bits.stride], nx = bits.next[wi * bits.stride];
+      r.reactivations += detail::bit_count(nx & ~act);
+      was += detail::bit_count(act);
     }
-  next = active;
-  if (worst < active.size()) next[worst] = !active[worst];
-}
-
-// Springs still changing in a cycle whose |delta_n| is at most this fraction of the largest
-// are accepted as ambiguous boundary springs rather than failing the pose.
-constexpr double kAmbiguousFraction = 1e-3;
-
-struct SetHash {
-  std::size_t operator()(const std::vector<std::uint8_t>& v) const {
-    return std::hash<std::string_view>()(
-        std::string_view(reinterpret_cast<const char*>(v.data()), v.size()));
+    spdlog::trace("active-set pass {}: {} active -> {} ({} changes, single={}, largest "
+                  "violation {:.3g} of max |delta_n| {:.3g})",
+                  L.it, was, L.tally.n_next, L.tally.changes, L.single, L.tally.worst, L.scale);
+  }
+  void ended(const detail::PoseLoop& L) {
+    for (int i = 0; i < 6; ++i) u[i] = L.u[i];
   }
 };
 
-void fill_outputs(const JointModel& model, const ElementTable& t, const MechanicsParams& p,
-                  const Vec6& load, const double* k_packed, ContactResult& r) {
+// The per-triangle stresses of the final set, the transmitted force and the equilibrium
+// residual (physics.md section 3).
+void fill_outputs(const JointModel& model, const SweepTables& t, const detail::PoseTablesView& v,
+                  const std::vector<double>& w, const MechanicsParams& p, const Vec6& load,
+                  const double* k_full, ContactResult& r) {
   const JointSurface& s = model.surface;
+  const detail::Disp6 u = detail::disp_of(r.displacement.data());
   const Eigen::Vector3d tr = r.displacement.head<3>(), th = r.displacement.tail<3>();
   Eigen::Vector3d force = Eigen::Vector3d::Zero();
-  double area = 0.0, weighted = 0.0, peak = 0.0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  double area = 0.0, second = 0.0;
   for (std::size_t e = 0; e < s.size(); ++e) {
     if (!r.active[e]) continue;
     Eigen::Vector3d t1, t2;
     s.local_frame(e, t1, t2);
-    const Eigen::Vector3d up = tr + th.cross(t.centroid_offset[e]);
+    const Eigen::Vector3d c(v.ox[e], v.oy[e], v.oz[e]);  // centroid - G
+    const Eigen::Vector3d up = tr + th.cross(c);
     // delta is linear over a flat triangle, so centroid values are triangle means and these
-    // stresses times the area are the exact spring forces.
-    r.pressure_mpa[e] = t.kn[e] * s.normal[e].dot(up);
-    r.shear_x_mpa[e] = t.ks[e] * t1.dot(up);
-    r.shear_y_mpa[e] = t.ks[e] * t2.dot(up);
+    // stresses times the area are the exact spring forces. The pressure is the shared loop's
+    // (kn_h w_e delta_e, loop_pressures), so the totals it returned are these pressures'.
+    r.pressure_mpa[e] = v.kn_h * w[e] * detail::strain_of(v.b_normal + e * 6, u);
+    r.shear_x_mpa[e] = t.ks_h * w[e] * t1.dot(up);
+    r.shear_y_mpa[e] = t.ks_h * w[e] * t2.dot(up);
     force += s.area_mm2[e] *
              (r.pressure_mpa[e] * s.normal[e] + r.shear_x_mpa[e] * t1 + r.shear_y_mpa[e] * t2);
+    mean += s.area_mm2[e] * c;
+    second += s.area_mm2[e] * c.squaredNorm();
     area += s.area_mm2[e];
-    weighted += s.area_mm2[e] * r.pressure_mpa[e];
-    peak = std::max(peak, r.pressure_mpa[e]);
   }
   r.contact_force_n = force;
-  r.contact_area_mm2 = area;
-  r.mean_pressure_mpa = area > 0 ? weighted / area : 0.0;
-  r.peak_pressure_mpa = peak;
   const double f = p.force_n.norm();
   double residual = f > 0 ? (force - p.force_n).norm() / f : 0.0;
   if (p.dofs == PelvisDofs::all) {
     // Moment balance about G through the exact element stiffnesses (the moment of the linear
     // traction field is quadratic, so the centroid values alone would not be exact).
-    double full[36];
-    detail::unpack_sym(k_packed, 6, full);
     const Eigen::Matrix<double, 6, 6> k =
-        Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
+        Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(k_full);
     const Vec6 wrench = k * r.displacement;
     // Scale by the contact's own extent (RMS distance from its centroid), not by |P - G|, so
     // a distant reference point does not dilute the residual.
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    double a = 0.0, second = 0.0;
-    for (std::size_t e = 0; e < s.size(); ++e)
-      if (r.active[e]) {
-        mean += s.area_mm2[e] * t.centroid_offset[e];
-        second += s.area_mm2[e] * t.centroid_offset[e].squaredNorm();
-        a += s.area_mm2[e];
-      }
-    const double extent = a > 0 ? std::sqrt(std::max(second / a - (mean / a).squaredNorm(), 0.0)) : 1.0;
+    const double extent =
+        area > 0 ? std::sqrt(std::max(second / area - (mean / area).squaredNorm(), 0.0)) : 1.0;
     const double scale = f * std::max(extent, 1.0);
     if (scale > 0) residual = std::max(residual, (wrench.tail<3>() - load.tail<3>()).norm() / scale);
   }
   r.equilibrium_residual = residual;
 }
 
+std::string status_message(SolveStatus status, const ContactResult& r, const MechanicsParams& p,
+                           int active_springs) {
+  switch (status) {
+    case SolveStatus::ok: return "";
+    case SolveStatus::no_springs: return "the joint surface has no triangles";
+    case SolveStatus::no_contact: return "every spring is in tension: the load pulls the joint apart";
+    case SolveStatus::zero_stiffness_mode:
+      return fmt::format(
+          "the contact cannot resist {} (stiffness ratio {:.3g} < solver.zero_mode_ratio {:.3g});"
+          " with normal-only springs on a spherical joint use dofs.pelvis = \"translation\" or "
+          "springs.model = \"kawai\"",
+          p.dofs == PelvisDofs::all ? "a rotation or translation" : "a translation",
+          r.stiffness_ratio, p.zero_mode_ratio);
+    case SolveStatus::singular:
+      return fmt::format("the stiffness matrix of {} active springs is not positive definite",
+                         active_springs);
+    case SolveStatus::not_converged:
+      return fmt::format("the active set still changed after {} passes (solver.max_iterations)",
+                         p.max_iterations);
+    case SolveStatus::cycling:
+      return fmt::format("the active set returned to an earlier state after {} passes", r.iterations);
+  }
+  return "unknown status";
+}
+
 }  // namespace
 
 ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
-  mechanics::check_params(p);
+  const SweepTables tables = unmoved_tables(model, p);  // checks the parameters
+  const detail::PoseTablesView v = tables.view();
   const JointSurface& s = model.surface;
   const std::size_t m = s.size();
   ContactResult r;
@@ -184,129 +188,37 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
   r.shear_x_mpa.assign(m, 0.0);
   r.shear_y_mpa.assign(m, 0.0);
   r.active.assign(m, 0);
-  if (m == 0) {
-    r.status = SolveStatus::no_springs;
-    r.message = "the joint surface has no triangles";
-    return r;
-  }
-  const ElementTable table = mechanics::build_element_table(model, p);
-  const int n = p.dofs == PelvisDofs::all ? 6 : 3;
+  const std::vector<double> w = unmoved_weights(s, v, p);
+
+  const double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
+  const detail::PoseFrame frame = detail::make_pose_frame(v, identity, zero);
+  const std::size_t words = static_cast<std::size_t>(detail::bit_words(v.n));
+  std::vector<std::uint32_t> bit_words(3 * words, 0u);
+  const detail::PoseBits bits{bit_words.data(), bit_words.data() + words,
+                              bit_words.data() + 2 * words, 1};
+  std::vector<double> delta(m, 0.0);
+  detail::PoseSums sums;
+  detail::pose_sums_of_weights(v, bits, w.data(), sums);
+  detail::PoseTotals totals;
+  ContactTrace trace{r};
+  detail::pose_iterate(v, frame, bits, sums, w.data(), totals, nullptr, delta.data(), 0, trace);
+
+  r.status = totals.status;
+  r.iterations = totals.iterations;
+  r.ambiguous_springs = totals.ambiguous_springs;
+  r.message = status_message(r.status, r, p, sums.active);
+  if (r.status != SolveStatus::ok) return r;  // no set, displacement or pressures to report
+  for (std::size_t e = 0; e < m; ++e) r.active[e] = (bits.active[e / 32] >> (e % 32)) & 1u;
+  r.displacement = trace.u;
+  r.peak_pressure_mpa = totals.peak_pressure_mpa;
+  r.mean_pressure_mpa = totals.mean_pressure_mpa;
+  r.contact_area_mm2 = totals.contact_area_mm2;
   Vec6 load;
   load.head<3>() = p.force_n;
   load.tail<3>() = (p.force_point_mm - model.pelvis_reference_mm).cross(p.force_n);
-
-  std::vector<std::uint8_t> active(m, 1), next(m, 0);
-  std::vector<double> delta_n(m, 0.0);
-  std::unordered_set<std::vector<std::uint8_t>, SetHash> seen;
-  double k[detail::packed6_size];
-  assemble(table, active, k);
-  Vec6 u = Vec6::Zero();
-  bool converged = false;
-  bool single_change = false;
-  for (int it = 1; it <= p.max_iterations; ++it) {
-    r.iterations = it;
-    seen.insert(active);
-    r.stiffness_ratio = mechanics::stiffness_ratio(model, table, active, p.dofs);
-    if (r.stiffness_ratio < p.zero_mode_ratio) {
-      r.status = SolveStatus::zero_stiffness_mode;
-      r.message = fmt::format(
-          "the contact cannot resist {} (stiffness ratio {:.3g} < solver.zero_mode_ratio {:.3g});"
-          " with normal-only springs on a spherical joint use dofs.pelvis = \"translation\" or "
-          "springs.model = \"kawai\"",
-          n == 6 ? "a rotation or translation" : "a translation", r.stiffness_ratio,
-          p.zero_mode_ratio);
-      return r;
-    }
-    if (!solve_dofs(k, n, load, u)) {
-      r.status = SolveStatus::singular;
-      r.message = fmt::format("the stiffness matrix of {} active springs is not positive definite",
-                              std::count(active.begin(), active.end(), 1));
-      return r;
-    }
-    normal_gaps(s, table, u, delta_n);
-    // Hysteresis at the contact boundary: a whole triangle is in or out, judged at its
-    // centroid, so a boundary triangle can be inadmissible both ways (compressed when out,
-    // in tension when in) by a tiny amount; such springs keep their state.
-    double scale = 0.0;
-    for (double d : delta_n) scale = std::max(scale, std::abs(d));
-    const double eps = std::max(p.contact_tolerance, 1e-12) * scale;
-    std::size_t n_active = 0;
-    for (std::size_t e = 0; e < m; ++e) {
-      next[e] = active[e] ? (delta_n[e] >= -eps) : (delta_n[e] > eps);
-      n_active += next[e];
-    }
-    if (single_change && next != active) {
-      // Fallback after a cycle: change only the spring with the largest violation (a
-      // principal-pivoting step), which cannot jump back and forth between two large sets.
-      keep_largest_change(active, delta_n, next);
-      n_active = static_cast<std::size_t>(std::count(next.begin(), next.end(), 1));
-    }
-    if (spdlog::should_log(spdlog::level::trace)) {
-      std::size_t changes = 0, was = 0;
-      for (std::size_t e = 0; e < m; ++e) {
-        changes += next[e] != active[e];
-        was += active[e];
-      }
-      double worst = 0;
-      for (std::size_t e = 0; e < m; ++e)
-        if (next[e] != active[e]) worst = std::max(worst, std::abs(delta_n[e]));
-      spdlog::trace("active-set pass {}: {} active -> {} ({} changes, single={}, largest "
-                    "violation {:.3g} of max |delta_n| {:.3g})",
-                    it, was, n_active, changes, single_change, worst, scale);
-    }
-    if (n_active == 0) {
-      r.status = SolveStatus::no_contact;
-      r.message = "every spring is in tension: the load pulls the joint apart";
-      return r;
-    }
-    if (next == active) {
-      converged = true;
-      break;
-    }
-    if (seen.count(next)) {
-      // A cycle. When the springs that keep changing barely violate their state (boundary
-      // triangles inadmissible both ways, judged at the centroid), the current set is the
-      // answer to within that violation: accept it and count them as ambiguous.
-      double worst = 0.0;
-      std::size_t changes = 0;
-      for (std::size_t e = 0; e < m; ++e)
-        if (next[e] != active[e]) {
-          worst = std::max(worst, std::abs(delta_n[e]));
-          ++changes;
-        }
-      if (worst <= kAmbiguousFraction * scale) {
-        r.ambiguous_springs = static_cast<int>(changes);
-        converged = true;
-        break;
-      }
-      if (single_change) {
-        r.status = SolveStatus::cycling;
-        r.message = fmt::format("the active set returned to an earlier state after {} passes", it);
-        return r;
-      }
-      // The all-at-once update cycles with large violations: continue one spring at a time
-      // (largest violation first) from the current set.
-      single_change = true;
-      seen.clear();
-      seen.insert(active);
-      keep_largest_change(active, delta_n, next);
-    }
-    for (std::size_t e = 0; e < m; ++e) r.reactivations += next[e] && !active[e];
-    if (p.update == PruneUpdate::subtract)
-      update_by_difference(table, active, next, k);  // the seed's way: subtract K_e
-    else
-      assemble(table, next, k);
-    active.swap(next);
-  }
-  if (!converged) {
-    r.status = SolveStatus::not_converged;
-    r.message = fmt::format("the active set still changed after {} passes (solver.max_iterations)",
-                            p.max_iterations);
-    return r;
-  }
-  r.active = active;
-  r.displacement = u;
-  fill_outputs(model, table, p, load, k, r);
+  double k_full[36];
+  detail::rotated_sum(sums.k_move, sums.k_fix, frame.r, k_full);
+  fill_outputs(model, tables, v, w, p, load, k_full, r);
   return r;
 }
 

@@ -8,8 +8,7 @@
 #include "coxa/detail/element_stiffness.hpp"
 #include "coxa/detail/spring_constants.hpp"
 #include "coxa/units.hpp"
-#include "mechanics/element_table.hpp"
-#include "mechanics/stiffness_check.hpp"
+#include "mechanics/check_params.hpp"
 
 namespace coxa {
 
@@ -22,6 +21,22 @@ std::uint64_t mix_key(std::uint64_t x) {
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
   x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
   return x ^ (x >> 31);
+}
+
+// Circumcentre of a triangle. For a triangle whose corners lie on a sphere, the line through
+// it along the facet normal passes exactly through the sphere's centre; that is what makes
+// the zero-stiffness check exact on meshed spheres. Falls back to the centroid for slivers.
+Eigen::Vector3d circumcentre(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a;
+  const Eigen::Vector3d n = ab.cross(ac);
+  const double n2 = n.squaredNorm();
+  const Eigen::Vector3d centroid = (a + b + c) / 3.0;
+  if (!(n2 > 0.0)) return centroid;
+  const Eigen::Vector3d p =
+      a + (ac.squaredNorm() * n.cross(ab) + ab.squaredNorm() * ac.cross(n)) / (2.0 * n2);
+  const double longest = std::max({ab.norm(), ac.norm(), (c - b).norm()});
+  return (p - centroid).norm() <= longest ? p : centroid;
 }
 }  // namespace
 
@@ -56,12 +71,8 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
   const double ks_h = params.springs == SpringModel::kawai
                           ? detail::shear_modulus_mpa(params.youngs_modulus_mpa, params.poisson_ratio)
                           : 0.0;
-  // Element matrices and circumcentres as in the direct path's element table, about o.
-  JointModel about_o = model;
-  about_o.pelvis_reference_mm = o;
-  MechanicsParams unit = params;
-  unit.constant_thickness_mm = 1.0;
-  const mechanics::ElementTable et = mechanics::build_element_table(about_o, unit);
+  // The spring constants' one conversion from the material (every solve reads them here).
+  t.ks_h = ks_h;
 
   // Moving rows first, each group in model order.
   for (int pass = 0; pass < 2; ++pass)
@@ -84,18 +95,19 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
   for (std::size_t row = 0; row < n; ++row) {
     const auto e = static_cast<std::size_t>(t.model_index[row]);
     double* k = t.k_table.data() + row * 42;
-    std::copy(et.stiffness[e].begin(), et.stiffness[e].end(), k);
-    detail::add_point_stiffness(v3(et.check_offset[e]), v3(s.normal[e]), kn_h, ks_h,
-                                s.area_mm2[e], k + 21);
-    const Eigen::Vector3d& c = et.centroid_offset[e];
+    // The exact element matrix and the check spring at the circumcentre, about o, h = 1.
+    const Eigen::Vector3d a = s.vertex(e, 0), b = s.vertex(e, 1), cc = s.vertex(e, 2);
     const Eigen::Vector3d& nn = s.normal[e];
+    detail::element_stiffness(v3(a), v3(b), v3(cc), v3(nn), s.area_mm2[e], kn_h, ks_h, v3(o), k);
+    const Eigen::Vector3d check = circumcentre(a, b, cc) - o;
+    detail::add_point_stiffness(v3(check), v3(nn), kn_h, ks_h, s.area_mm2[e], k + 21);
+    const Eigen::Vector3d c = (a + b + cc) / 3.0 - o;
     const Eigen::Vector3d rn = c.cross(nn);
-    const double b[6] = {nn.x(), nn.y(), nn.z(), rn.x(), rn.y(), rn.z()};
-    std::copy(b, b + 6, t.b_normal.data() + row * 6);
+    const double bn[6] = {nn.x(), nn.y(), nn.z(), rn.x(), rn.y(), rn.z()};
+    std::copy(bn, bn + 6, t.b_normal.data() + row * 6);
     t.ox[row] = c.x(), t.oy[row] = c.y(), t.oz[row] = c.z();
     t.nx[row] = nn.x(), t.ny[row] = nn.y(), t.nz[row] = nn.z();
-    t.cx[row] = et.check_offset[e].x(), t.cy[row] = et.check_offset[e].y(),
-    t.cz[row] = et.check_offset[e].z();
+    t.cx[row] = check.x(), t.cy[row] = check.y(), t.cz[row] = check.z();
     t.area_mm2[row] = s.area_mm2[e];
     if (!t.thickness_mm.empty()) t.thickness_mm[row] = s.thickness_mm[e];
     const Eigen::Vector3d centroid = s.centroid(e);

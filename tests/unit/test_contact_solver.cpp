@@ -8,7 +8,7 @@
 #include "coxa/detail/element_stiffness.hpp"
 #include "coxa/detail/spring_constants.hpp"
 #include "coxa/error.hpp"
-#include "mechanics/element_table.hpp"
+#include "reference_contact_solver.hpp"
 #include "test_support.hpp"
 
 namespace coxa {
@@ -160,7 +160,7 @@ TEST(ContactSolver, RigidMotionOfModelAndLoadLeavesPressuresUnchanged) {
 // Strain energy of the springs for a finite rigid motion U = [u, theta] of the pelvis
 // (theta as a rotation vector), integrated with the 6-point degree-4 Gauss rule on each
 // triangle: independent of the element formula (edge midpoints, linearised kinematics).
-double finite_motion_energy(const JointModel& model, const mechanics::ElementTable& t,
+double finite_motion_energy(const JointModel& model, const reference::ElementTable& t,
                             const Eigen::Matrix<double, 6, 1>& U) {
   static const double w_a = 0.223381589678011, w_b = 0.109951743655322;
   static const double a1 = 0.445948490915965, a2 = 0.091576213509771;
@@ -193,7 +193,7 @@ TEST(ContactSolver, AssembledStiffnessMatchesFiniteDifferenceOfEnergy) {
   JointModel model = demo_model(6);
   model.pelvis_reference_mm = Eigen::Vector3d(5.0, 20.0, -8.0);  // off-centre G on purpose
   const MechanicsParams p = seed_params(model);
-  const mechanics::ElementTable t = mechanics::build_element_table(model, p);
+  const reference::ElementTable t = reference::build_element_table(model, p);
   double packed[21] = {};
   for (const auto& ke : t.stiffness)
     for (int i = 0; i < 21; ++i) packed[i] += ke[i];

@@ -47,7 +47,7 @@ Counts compare_paths(const SweepTables& tables, const std::vector<Pose>& poses, 
     EXPECT_EQ(ta.iterations, tb.iterations);
     EXPECT_EQ(ta.ambiguous_springs, tb.ambiguous_springs);
     EXPECT_EQ(ta.rescans, 0);  // the cached path never scans
-    if (ta.status != detail::kPoseOk) continue;
+    if (ta.status != SolveStatus::ok) continue;
     ++counts.ok;
     counts.passes += tb.iterations;
     counts.rescans += tb.rescans;

@@ -14,8 +14,9 @@ namespace coxa::detail {
 
 // Active sets remembered for cycle detection (cycles longer than this end as not_converged).
 inline constexpr int kPoseHistory = 128;
-// A cycle whose flips are all this small relative to the largest |delta| is a boundary tie
-// (as in solve_contact).
+// A cycle whose flips are all this small relative to the largest |delta| is a boundary tie:
+// the current set is accepted, its flipping springs counted ambiguous (the one home of this
+// rule: solve_contact, both sweep backends and the test oracle read it here).
 inline constexpr double kAmbiguousFraction = 1e-3;
 
 // The active-set iteration, as steps so that a GPU block can run its poses in lockstep and
@@ -40,7 +41,8 @@ struct PassTally {
 struct PoseLoop {
   double load[6];
   std::uint64_t seen[kPoseHistory];
-  int n_seen, it, status;
+  int n_seen, it;
+  SolveStatus status;
   bool single, converged, running;
   bool rebuild;  // this pass's sums are rebuilt over the next set, not moved (loop_update_begin)
   double u[6], vm[6];
@@ -69,10 +71,23 @@ COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseS
   L.single = L.converged = L.rebuild = false;
   L.ambiguous = 0;
   L.rescans = L.reverts = 0;
-  L.status = live && s.active == 0 ? kPoseNoSprings : kPoseOk;
+  L.status = live && s.active == 0 ? SolveStatus::no_springs : SolveStatus::ok;
   L.running = live && s.active > 0;
   for (int i = 0; i < 6; ++i) L.u[i] = L.vm[i] = 0.0;
   L.peak = L.weighted = L.contact = 0.0;
+}
+
+// The zero-stiffness ratio (zero_mode_check.hpp) of the current set's check springs at this
+// pose, which loop_system compares with v.zero_mode_ratio.
+COXA_HD double pose_zero_mode_ratio(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s) {
+  const double* r = f.r;
+  double full[36];
+  rotated_sum(s.c_move, s.c_fix, r, full);
+  double first[3];
+  for (int i = 0; i < 3; ++i)
+    first[i] = r[i * 3 + 0] * s.first_move[0] + r[i * 3 + 1] * s.first_move[1] +
+               r[i * 3 + 2] * s.first_move[2] + s.first_fix[i];
+  return zero_mode_ratio(full, s.area, first, s.second, v.ndof == 6);
 }
 
 // Starts pass `it` up to its linear system: remembers the set, checks for a zero-stiffness
@@ -87,20 +102,14 @@ COXA_HD bool loop_system(const PoseTablesView& v, const PoseFrame& f, const Pose
   bool present = false;  // seen.insert(active)
   for (int i = 0; i < L.n_seen; ++i) present = present || L.seen[i] == s.set_hash;
   if (!present && L.n_seen < kPoseHistory) L.seen[L.n_seen++] = s.set_hash;
-  const double* r = f.r;
   const int nd = v.ndof;
-  double full[36];
-  rotated_sum(s.c_move, s.c_fix, r, full);
-  double first[3];
-  for (int i = 0; i < 3; ++i)
-    first[i] = r[i * 3 + 0] * s.first_move[0] + r[i * 3 + 1] * s.first_move[1] +
-               r[i * 3 + 2] * s.first_move[2] + s.first_fix[i];
-  if (zero_mode_ratio(full, s.area, first, s.second, nd == 6) < v.zero_mode_ratio) {
-    L.status = kPoseZeroMode;
+  if (pose_zero_mode_ratio(v, f, s) < v.zero_mode_ratio) {
+    L.status = SolveStatus::zero_stiffness_mode;
     L.running = false;
     return false;
   }
-  rotated_sum(s.k_move, s.k_fix, r, full);
+  double full[36];
+  rotated_sum(s.k_move, s.k_fix, f.r, full);
   for (int i = 0; i < nd; ++i)
     for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
   for (int i = 0; i < nd; ++i) b[i] = L.load[i];
@@ -109,7 +118,7 @@ COXA_HD bool loop_system(const PoseTablesView& v, const PoseFrame& f, const Pose
 
 // The system of the pass could not be factored: the stiffness is not positive definite.
 COXA_HD void loop_singular(PoseLoop& L) {
-  L.status = kPoseSingular;
+  L.status = SolveStatus::singular;
   L.running = false;
 }
 
@@ -343,13 +352,13 @@ COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, cons
   L.tally.changes = 1;
 }
 
-// Ends pass `it` as solve_contact does (no contact, converged, boundary tie, cycle, single-
-// change fallback). Returns whether the loop goes on, the sums then to be moved to the next set
+// Ends pass `it`: no contact, converged, boundary tie, cycle, single-change fallback - the
+// pruning rule of every solve (solve_contact and both sweep backends run this code). Returns whether the loop goes on, the sums then to be moved to the next set
 // (or rebuilt over it, L.rebuild) by loop_update_rows over every row.
 COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, PoseSums& s, PoseLoop& L) {
   if (L.single && L.tally.changes > 0) flip_worst_only(v, bits, s, L);
   if (L.tally.n_next == 0) {
-    L.status = kPoseNoContact;
+    L.status = SolveStatus::no_contact;
     L.running = false;
     return false;
   }
@@ -368,7 +377,7 @@ COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, Po
       return false;
     }
     if (L.single) {
-      L.status = kPoseCycling;
+      L.status = SolveStatus::cycling;
       L.running = false;
       return false;
     }
@@ -378,9 +387,9 @@ COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, Po
     flip_worst_only(v, bits, s, L);
   }
   // Moving the sums costs a row per change, rebuilding them a row per spring of the next set:
-  // the cheaper is taken (a first pass typically drops most springs). Every backend makes the
-  // same choice, so they add the same terms.
-  L.rebuild = L.tally.changes > L.tally.n_next;
+  // the sweep takes the cheaper (a first pass typically drops most springs), every backend
+  // alike, so they add the same terms; solve_contact may ask for one way (solver.update).
+  L.rebuild = v.sums_update == kSumsCheaper ? L.tally.changes > L.tally.n_next : v.sums_update == kSumsRebuild;
   if (L.rebuild) clear_sums(s);
   return true;
 }
@@ -395,7 +404,7 @@ COXA_HD bool loop_update(const PoseTablesView& v, const PoseFrame& f, const Pose
 COXA_HD void loop_end(const PoseTablesView& v, PoseLoop& L, PoseTotals& out) {
   out = PoseTotals{};
   out.iterations = L.it < v.max_iterations ? L.it : v.max_iterations;
-  if (L.status == kPoseOk && !L.converged) L.status = kPoseNotConverged;
+  if (L.status == SolveStatus::ok && !L.converged) L.status = SolveStatus::not_converged;
   out.status = L.status;
   out.ambiguous_springs = L.ambiguous;
   out.rescans = L.rescans;
@@ -437,6 +446,19 @@ COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
   out.contact_area_mm2 = L.contact;
 }
 
+// What pose_iterate tells a caller that needs more of a solve than the totals (solve_contact:
+// the zero-mode ratio of the last pass, the springs brought back, the displacement). The
+// default does nothing and compiles away, so the sweep's passes do no extra work.
+struct NoPoseTrace {
+  // Pass L.it has begun over the set the sums s hold: its zero-mode check was made (and the
+  // system solved, unless L.running is now false) when L.it <= v.max_iterations.
+  COXA_HD void pass_begun(const PoseTablesView&, const PoseFrame&, const PoseSums&, const PoseLoop&) {}
+  // Pass L.it goes on: the sums are about to move from bits.active to bits.next.
+  COXA_HD void moving(const PoseTablesView&, const PoseBits&, const PoseLoop&) {}
+  // The loop has ended (L.status; L.u the last solution when it is ok).
+  COXA_HD void ended(const PoseLoop&) {}
+};
+
 // The whole iteration for one pose over the whole table: solve, prune, re-solve until the set
 // is stable; fills the totals and (if `field` is set, zeroed by the caller) the pressure of
 // every triangle, at field[model_index[e]]. w (if set) is the cache pose_weights filled;
@@ -446,15 +468,20 @@ COXA_HD void loop_totals(const PoseLoop& L, PoseTotals& out) {
 // (loop_scan), deciding it a second time only where a strain lies within the tolerance.
 // tile_rows > 0 (a multiple of 32) walks each strain pass in tiles of that many rows and moves
 // the sums in tiles of kWeightsTileRows, as the GPU's lockstep kernel does with its shared-
-// memory tiles, so the CPU tests that order too.
+// memory tiles, so the CPU tests that order too. On return bits.active holds the final set
+// (and s its sums) when the status is ok.
+template <class Trace = NoPoseTrace>
 COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           PoseSums& s, const double* w, PoseTotals& out, float* field,
-                          double* delta = nullptr, int tile_rows = 0) {
+                          double* delta = nullptr, int tile_rows = 0, Trace&& trace = Trace{}) {
   const int step = tile_rows > 0 ? tile_rows : (v.n > 0 ? v.n : 1);
   PoseLoop L;
   loop_begin(v, f, s, true, L);
   const bool cached = delta && w;
-  while (L.running && loop_solve(v, f, s, L)) {
+  while (L.running) {
+    const bool solved = loop_solve(v, f, s, L);
+    trace.pass_begun(v, f, s, L);
+    if (!solved) break;
     if (cached) {
       loop_scale(v, bits, L, 0, v.n, w, delta);
       loop_decide_begin(v, s, L);
@@ -468,16 +495,18 @@ COXA_HD void pose_iterate(const PoseTablesView& v, const PoseFrame& f, const Pos
           loop_decide(v, bits, L, e0, e0 + step < v.n ? e0 + step : v.n, nullptr, nullptr);
       }
     }
+    if (!loop_update_begin(v, bits, s, L)) continue;  // the loop has stopped
+    trace.moving(v, bits, L);
     if (tile_rows > 0) {
-      if (loop_update_begin(v, bits, s, L))
-        for (int e0 = 0; e0 < v.n; e0 += kWeightsTileRows)
-          loop_update_rows(v, f, bits, s, L.rebuild, e0, e0 + kWeightsTileRows < v.n ? e0 + kWeightsTileRows : v.n, w);
+      for (int e0 = 0; e0 < v.n; e0 += kWeightsTileRows)
+        loop_update_rows(v, f, bits, s, L.rebuild, e0, e0 + kWeightsTileRows < v.n ? e0 + kWeightsTileRows : v.n, w);
     } else {
-      loop_update(v, f, bits, s, L, w);
+      loop_update_rows(v, f, bits, s, L.rebuild, 0, v.n, w);
     }
   }
   loop_end(v, L, out);
-  if (out.status != kPoseOk) return;
+  trace.ended(L);
+  if (out.status != SolveStatus::ok) return;
   for (int e0 = 0; e0 < v.n; e0 += step)
     loop_pressures(v, f, bits, L, e0, e0 + step < v.n ? e0 + step : v.n, w, cached ? delta : nullptr, field);
   loop_totals(L, out);

@@ -5,9 +5,9 @@
 //   w_e = 1 / h_e(pose) for springs that still face femoral cartilage, else 0
 //   K   = T [sum_moving w_e Khat_e] T^T + sum_fixed w_e Khat_e,   T = blockdiag(R, R)
 //   delta_n,e = b_e . V,  V = T^T U (moving) or U (fixed),  p_e = kn h_e0-free: kn_h w_e delta_e
-// and the active set is pruned exactly as solve_contact does (src/mechanics/contact_solver.cpp:
-// the same tolerance, the same single-change fallback on a cycle, the same ambiguity rule and
-// statuses), so every backend and the direct path agree pose by pose.
+// and the active set is pruned by one rule (pose_loop.hpp: the tolerance, the single-change
+// fallback on a cycle, the ambiguity rule and the statuses), which solve_contact runs too over
+// the unmoved model's tables, so every backend and the single analysis agree pose by pose.
 //
 // Memory per pose is two or three bits per triangle (candidate, active, next): delta_e and w_e
 // are recomputed from the triangle tables when needed instead of stored, which is what lets a

@@ -179,6 +179,27 @@ COXA_HD void pose_weights(const PoseTablesView& v, const PoseFrame& f, const Pos
   activate_candidates(v, bits);
 }
 
+// pose_weights for weights given instead of measured at the pose (w_e > 0: a candidate, and
+// every candidate starts active): solve_contact's unmoved model, where every triangle is a
+// spring whatever its gap. The same additions in the same order as pose_weights.
+COXA_HD void pose_sums_of_weights(const PoseTablesView& v, const PoseBits& bits, const double* w, PoseSums& s) {
+  clear_sums(s);
+  clear_candidates(v, bits);
+  const auto group = [&](int e0, int e1, double* k, double* c, double* first) {
+    GroupSums g;
+    clear_group(g);
+    for (int e = e0; e < e1; ++e)
+      if (w[e] > 0.0) {
+        bits.candidate[(e >> 5) * bits.stride] |= 1u << (e & 31);
+        add_row<true>(v, e, w[e], 1.0, g);
+      }
+    flush_group(g, true, k, c, first, s);
+  };
+  group(0, v.n_moving, s.k_move, s.c_move, s.first_move);
+  group(v.n_moving, v.n, s.k_fix, s.c_fix, s.first_fix);
+  activate_candidates(v, bits);
+}
+
 // The rows of [e0, e1) of one group (moving or fixed; (hx, hy, hz) its head centre) whose sums a
 // pass moves from the current set to the next: fn(e, w_e, sign) for each, in row order - sign
 // +1 for a spring that joins, -1 for one that leaves; with `rebuild`, +1 for every spring of the

@@ -6,8 +6,15 @@
 #include <cstdint>
 
 #include "coxa/detail/hd.hpp"
+#include "coxa/solve_status.hpp"
 
 namespace coxa::detail {
+
+// How a pass moves the stiffness sums to the next active set (solver.update): by whichever of
+// moving the changed rows and rebuilding over the next set's rows costs fewer rows (the sweep,
+// every backend alike), or always one way - solve_contact's "reassemble" (rebuild) and
+// "subtract" (move: subtract and add back the changed springs, the seed's way).
+enum SumsUpdate : int { kSumsCheaper = 0, kSumsRebuild = 1, kSumsMove = 2 };
 
 // Read-only triangle tables of one model and fragment, in "moving first" order: triangles
 // [0, n_moving) move with the fragment, [n_moving, n) stay with the pelvis. Host or device
@@ -36,6 +43,7 @@ struct PoseTablesView {
   int ndof = 6;                          // 6: all pelvis DOFs; 3: translation only
   double contact_tolerance = 1e-4, zero_mode_ratio = 1e-6;
   int max_iterations = 100;
+  int sums_update = kSumsCheaper;
   double force_n[3] = {0, 0, 0}, force_point_mm[3] = {0, 0, 0};
 };
 
@@ -211,18 +219,12 @@ COXA_HD int bit_words(int n) { return (n + 31) / 32; }
 
 // Per-pose totals (host and device; the host turns them into PoseOutcome).
 struct PoseTotals {
-  int status = 0;  // SolveStatus values
+  SolveStatus status = SolveStatus::ok;
   int iterations = 0;
   int ambiguous_springs = 0;
   int rescans = 0;  // active-set passes decided twice (loop_scan_finish); a cost, not an answer
   int reverts = 0;  // changes of loop_scan reverted as within the tolerance (diagnostic)
   double peak_pressure_mpa = 0, mean_pressure_mpa = 0, contact_area_mm2 = 0;
-};
-
-// Status codes as in coxa::SolveStatus (contact_solver.hpp), repeated here for device code.
-enum PoseStatus : int {
-  kPoseOk = 0, kPoseNoContact = 1, kPoseZeroMode = 2, kPoseSingular = 3,
-  kPoseNotConverged = 4, kPoseCycling = 5, kPoseNoSprings = 6
 };
 
 }  // namespace coxa::detail

@@ -1,10 +1,21 @@
-// The zero-stiffness check of a contact (docs/physics.md, src/mechanics/stiffness_check.hpp),
-// written once for host and device so the direct solve, the CPU sweep and the CUDA sweep make
-// the same decision from the same numbers:
+// The zero-stiffness check of a contact (docs/physics.md section 3), written once for host and
+// device so the single analysis, the CPU sweep and the CUDA sweep make the same decision from
+// the same numbers.
+//
+// Normal-only springs on a spherical surface all point through the sphere's centre, so with
+// rotations free the pelvis can turn about that centre at no cost: K is singular in exact
+// arithmetic, and any solve returns an arbitrary rotation. On a triangulated sphere the flat
+// facets leave a small spurious stiffness that shrinks with refinement, so the exact element
+// K cannot tell a meshed sphere from a slightly aspherical joint. The check therefore uses
+// one spring per triangle at its circumcentre (exactly through the centre on a meshed sphere:
+// the tables' k_check) and compares, scale-free:
 //   translation: lambda_min(Ktt) / lambda_max(Ktt)
-//   rotation:    lambda_min(S) / (lambda_max(Ktt) L^2), S = Krr - Krt Ktt^-1 Ktr,
-//                L^2 = second/area - |first/area|^2 (spread of the check springs).
+//   rotation:    lambda_min(S) / (lambda_max(Ktt) L^2), S = Krr - Krt Ktt^-1 Ktr the rotational
+//                stiffness about the elastic centre, L^2 = second/area - |first/area|^2 the
+//                area-weighted mean squared distance of the check springs from their centroid.
+// Both are independent of the reference point.
 #pragma once
+#include "coxa/detail/cholesky.hpp"
 #include "coxa/detail/hd.hpp"
 #include "coxa/detail/sym3_eigen.hpp"
 
@@ -33,30 +44,11 @@ COXA_HD double zero_mode_ratio(const double* k_full, double area, const double* 
   if (!rotations || translation_ratio <= 0.0) return translation_ratio;
   // Ktt^-1 Ktr by Cholesky of Ktt (positive definite here: its eigenvalues are > 0).
   double l[9] = {ktt[0], ktt[1], ktt[2], ktt[3], ktt[4], ktt[5], ktt[6], ktt[7], ktt[8]};
-  for (int j = 0; j < 3; ++j) {
-    double d = l[j * 3 + j];
-    for (int k = 0; k < j; ++k) d -= l[j * 3 + k] * l[j * 3 + k];
-    if (!(d > 0.0)) return 0.0;
-    l[j * 3 + j] = sqrt(d);
-    for (int i = j + 1; i < 3; ++i) {
-      double s = l[i * 3 + j];
-      for (int k = 0; k < j; ++k) s -= l[i * 3 + k] * l[j * 3 + k];
-      l[i * 3 + j] = s / l[j * 3 + j];
-    }
-  }
+  if (!cholesky_factor(l, 3)) return 0.0;
   double x[9];  // columns: Ktt^-1 Ktr
   for (int c = 0; c < 3; ++c) {
     double b[3] = {ktr[0 * 3 + c], ktr[1 * 3 + c], ktr[2 * 3 + c]};
-    for (int i = 0; i < 3; ++i) {
-      double s = b[i];
-      for (int k = 0; k < i; ++k) s -= l[i * 3 + k] * b[k];
-      b[i] = s / l[i * 3 + i];
-    }
-    for (int i = 2; i >= 0; --i) {
-      double s = b[i];
-      for (int k = i + 1; k < 3; ++k) s -= l[k * 3 + i] * b[k];
-      b[i] = s / l[i * 3 + i];
-    }
+    cholesky_solve(l, 3, b);
     for (int i = 0; i < 3; ++i) x[i * 3 + c] = b[i];
   }
   double schur[9];
