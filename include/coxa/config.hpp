@@ -13,10 +13,7 @@ namespace coxa {
 enum class SpringModel { kawai, normal };     // "kawai" = normal + two shear springs
 enum class PelvisDofs { all, translation };   // which pelvis DOFs are free
 enum class LoadPreset { seed, seed_as_printed, orthoload_ols, custom };
-// How a pass of the single analysis (and the direct sweep backend) changes K to the next set:
-// rebuilt from its springs, or by subtracting and adding back the changed ones (the seed's
-// way); the same answer. The CPU and CUDA sweeps take per pass whichever touches fewer springs.
-enum class PruneUpdate { reassemble, subtract };
+enum class PruneUpdate { reassemble, subtract };  // how pruning changes K (same answer)
 
 std::string to_string(SpringModel v);
 std::string to_string(PelvisDofs v);
@@ -86,7 +83,7 @@ struct SweepConfig {
 
 struct SolverConfig {
   int max_iterations = 100;               // active-set iterations, [1, 100000]
-  PruneUpdate update = PruneUpdate::reassemble;  // see PruneUpdate: not the CPU/CUDA sweeps
+  PruneUpdate update = PruneUpdate::reassemble;
   // Smallest allowed ratio of the weakest to the strongest stiffness of the contact (see
   // docs/physics.md, "zero-stiffness modes"); below it a solve reports zero_stiffness_mode.
   double zero_mode_ratio = 1e-6;          // (0, 1)

@@ -68,8 +68,9 @@ SolveStatus expect_equivalent(const JointModel& model, const MechanicsParams& p,
   if (a.status != SolveStatus::zero_stiffness_mode) {
     EXPECT_EQ(a.message, b.message);
   }
-  // The zero-mode ratio: relative where it is well above round-off, absolute at a zero mode.
-  EXPECT_NEAR(a.stiffness_ratio, b.stiffness_ratio, 1e-7 * b.stiffness_ratio + 1e-12);
+  // The zero-mode ratio: relative where it is well above round-off, absolute at a zero mode
+  // (there both are round-off, ~1e-11, far below any solver.zero_mode_ratio that decides).
+  EXPECT_NEAR(a.stiffness_ratio, b.stiffness_ratio, 1e-7 * std::abs(b.stiffness_ratio) + 1e-10);
   const double peak = std::max(max_abs(b.pressure_mpa), 1e-300);
   for (std::size_t e = 0; e < b.pressure_mpa.size(); ++e) {
     EXPECT_NEAR(a.pressure_mpa[e], b.pressure_mpa[e], kRel * peak) << e;
@@ -122,9 +123,9 @@ TEST(SolverEquivalence, RandomLoadsModelsAndParametersMatchTheDirectSolve) {
       reactivating += r.reactivations > 0;
       ambiguous += r.ambiguous_springs > 0;
     }
-  // The random draws reach the paths that differ most between the implementations.
+  // The random draws reach the paths that differ most between the implementations (the
+  // statuses of degenerate contacts are drawn in the next test).
   EXPECT_GT(seen[SolveStatus::ok], 40);
-  EXPECT_GT(seen[SolveStatus::no_contact], 0);
   EXPECT_GT(seen[SolveStatus::not_converged], 0);
   EXPECT_GT(reactivating, 0);
   EXPECT_GT(ambiguous, 0);

@@ -353,8 +353,9 @@ COXA_HD void flip_worst_only(const PoseTablesView& v, const PoseBits& bits, cons
 }
 
 // Ends pass `it`: no contact, converged, boundary tie, cycle, single-change fallback - the
-// pruning rule of every solve (solve_contact and both sweep backends run this code). Returns whether the loop goes on, the sums then to be moved to the next set
-// (or rebuilt over it, L.rebuild) by loop_update_rows over every row.
+// pruning rule of every solve (solve_contact and both sweep backends run this code, so a change
+// to the rule is made here). Returns whether the loop goes on, the sums then to be moved to the
+// next set (or rebuilt over it, L.rebuild) by loop_update_rows over every row.
 COXA_HD bool loop_update_begin(const PoseTablesView& v, const PoseBits& bits, PoseSums& s, PoseLoop& L) {
   if (L.single && L.tally.changes > 0) flip_worst_only(v, bits, s, L);
   if (L.tally.n_next == 0) {
