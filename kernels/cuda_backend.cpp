@@ -1,16 +1,17 @@
-// The CUDA backend: the sweep on every visible GPU. The triangle tables are built once on the
-// host (the same build_sweep_tables the CPU backend uses) and copied to each GPU; each chunk
-// of poses is split over the GPUs, one thread per pose running the shared per-pose code. Two
-// slots per GPU form a pipeline: while the GPUs solve chunk k + 1 the host measures coverage
-// for it and hands chunk k (and its pressure maps) to the consumer, which writes HDF5.
+// The CUDA backend: chunks of poses solved on every visible GPU. The triangle tables are built
+// once on the host (the same build_sweep_tables the CPU backend uses) and copied to each GPU;
+// each chunk is split over the GPUs, one thread per pose running the shared per-pose code.
+// Two slots per GPU let the sweep driver (src/sweep/sweep_driver.cpp) pipeline: while the GPUs
+// solve chunk k + 1 the host measures coverage for chunk k and hands it (and its pressure maps)
+// to the consumer, which writes HDF5.
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <limits>
 #include <string>
+#include <vector>
 
 #include "coxa/backend.hpp"
 #include "coxa/error.hpp"
@@ -43,6 +44,63 @@ int kernel_variant() {
   return v;
 }
 
+// Two slots (double buffering) of one DeviceSweep per GPU; a chunk is split evenly over the GPUs.
+class CudaPoseSolver final : public PoseSolver {
+ public:
+  CudaPoseSolver(const SweepRequest& req, int gpus, std::size_t max_poses)
+      : tables_(build_sweep_tables(*req.model, req.fragment, req.params, req.joint_surface)),
+        gpus_(std::max(1, gpus)),
+        per_gpu_((max_poses + static_cast<std::size_t>(gpus_) - 1) / static_cast<std::size_t>(gpus_)),
+        m_(req.model->surface.size()) {
+    if (req.formulation == "direct")
+      spdlog::info("backend cuda: formulation 'direct' is the CPU reference; the GPU runs the fused per-pose code");
+    const PoseTablesView host_view = tables_.view();
+    for (auto& slot : slots_)
+      for (int g = 0; g < gpus_; ++g)
+        slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu_),
+                                                           req.fields, kernel_variant()));
+    spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU",
+                 gpus_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20));
+  }
+  int slots() const override { return 2; }
+
+  void submit(int s, const Pose* poses, std::size_t count) override {
+    counts_[s] = count;
+    pose_buffer_.assign(count * cuda::kPoseDoubles, 0.0);  // launch copies it before returning
+    for (std::size_t i = 0; i < count; ++i)
+      pose_transform(poses[i], pose_buffer_.data() + i * cuda::kPoseDoubles,
+                     pose_buffer_.data() + i * cuda::kPoseDoubles + 9);
+    for (int g = 0; g < gpus_; ++g) {
+      const auto [lo, hi] = share(g, count);
+      slots_[s][static_cast<std::size_t>(g)]->launch(pose_buffer_.data() + lo * cuda::kPoseDoubles, hi - lo);
+    }
+  }
+
+  void collect(int s, PoseOutcome* outcomes, float* fields) override {
+    for (int g = 0; g < gpus_; ++g) {
+      cuda::DeviceSweep& d = *slots_[s][static_cast<std::size_t>(g)];
+      d.wait();
+      const auto [lo, hi] = share(g, counts_[s]);
+      for (std::size_t i = lo; i < hi; ++i) outcomes[i] = outcome_from_totals(d.totals()[i - lo]);
+      if (fields) std::copy(d.fields(), d.fields() + (hi - lo) * m_, fields + lo * m_);
+    }
+  }
+
+ private:
+  // GPU g's poses [lo, hi) of a chunk of `count`.
+  std::pair<std::size_t, std::size_t> share(int g, std::size_t count) const {
+    const std::size_t lo = std::min(count, static_cast<std::size_t>(g) * per_gpu_);
+    return {lo, std::min(count, lo + per_gpu_)};
+  }
+
+  SweepTables tables_;
+  int gpus_;
+  std::size_t per_gpu_, m_;
+  std::vector<std::unique_ptr<cuda::DeviceSweep>> slots_[2];  // slots_[s][g]: slot s on GPU g
+  std::size_t counts_[2] = {0, 0};
+  std::vector<double> pose_buffer_;
+};
+
 class CudaBackend final : public Backend {
  public:
   explicit CudaBackend(int threads)
@@ -52,111 +110,19 @@ class CudaBackend final : public Backend {
   }
   std::string name() const override { return "cuda"; }
   std::string device() const override { return device_; }
-
-  // Single analyses are milliseconds of host work: they run on the host, with the same code.
-  std::vector<ContactResult> solve_batch(const JointModel& model,
-                                         const std::vector<MechanicsParams>& params) override {
-    return solve_batch_on_host(model, params, threads_);
+  int host_threads() const override { return threads_; }
+  std::size_t chunk_poses(const SweepRequest& req) const override {
+    return req.fields ? std::max<std::size_t>(1, req.chunk_poses) : std::max(req.chunk_poses, kMinDeviceChunk);
   }
-
-  void sweep(const SweepRequest& req, const ChunkConsumer& consume,
-             const ProgressCallback& progress) override;
+  std::unique_ptr<PoseSolver> pose_solver(const SweepRequest& req, std::size_t max_poses) override {
+    return std::make_unique<CudaPoseSolver>(req, devices_, max_poses);
+  }
 
  private:
   int devices_;
   int threads_;
   std::string device_;
 };
-
-void CudaBackend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
-                        const ProgressCallback& progress) {
-  if (!req.model) throw ConfigError("sweep: no model");
-  if (req.formulation == "direct")
-    spdlog::info("backend cuda: formulation 'direct' is the CPU reference; the GPU runs the fused per-pose code");
-  const std::size_t na = req.anterior_deg.size(), nl = req.lateral_deg.size();
-  const std::size_t total = na * nl;
-  const std::size_t m = req.model->surface.size();
-  const std::size_t chunk = req.fields ? std::max<std::size_t>(1, req.chunk_poses)
-                                       : std::max(req.chunk_poses, kMinDeviceChunk);
-  const SweepTables tables = build_sweep_tables(*req.model, req.fragment, req.params, req.joint_surface);
-  const PoseTablesView host_view = tables.view();
-  const int gpus = std::max(1, devices_);
-  const std::size_t per_gpu = (std::min(chunk, total) + static_cast<std::size_t>(gpus) - 1) /
-                              static_cast<std::size_t>(gpus);
-  // slots[s][g]: slot s (double buffering) on GPU g.
-  std::vector<std::unique_ptr<cuda::DeviceSweep>> slots[2];
-  for (auto& slot : slots)
-    for (int g = 0; g < gpus; ++g)
-      slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu),
-                                                         req.fields, kernel_variant()));
-  spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU",
-               gpus, chunk, 2.0 * static_cast<double>(slots[0][0]->device_bytes()) / (1 << 20));
-
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> pose_buffer;
-  struct InFlight {
-    std::size_t first = 0, count = 0;
-    std::vector<Pose> poses;
-  };
-  auto start = [&](int s, std::size_t first) {
-    InFlight f;
-    f.first = first;
-    f.count = std::min(chunk, total - first);
-    f.poses.resize(f.count);
-    pose_buffer.assign(f.count * cuda::kPoseDoubles, 0.0);
-    for (std::size_t i = 0; i < f.count; ++i) {
-      const std::size_t flat = first + i;
-      f.poses[i].anterior_deg = req.anterior_deg[flat / nl];
-      f.poses[i].lateral_deg = req.lateral_deg[flat % nl];
-      pose_transform(f.poses[i], pose_buffer.data() + i * cuda::kPoseDoubles,
-                     pose_buffer.data() + i * cuda::kPoseDoubles + 9);
-    }
-    for (int g = 0; g < gpus; ++g) {
-      const std::size_t lo = std::min(f.count, static_cast<std::size_t>(g) * per_gpu);
-      const std::size_t hi = std::min(f.count, lo + per_gpu);
-      slots[s][static_cast<std::size_t>(g)]->launch(pose_buffer.data() + lo * cuda::kPoseDoubles, hi - lo);
-    }
-    return f;
-  };
-  auto finish = [&](int s, const InFlight& f) {
-    SweepChunk out;
-    out.first_pose = f.first;
-    out.outcomes.resize(f.count);
-    // Coverage is host work (label depth maps); it overlaps the GPUs' solve of this chunk.
-    if (req.coverage)
-      sweep::parallel_for(f.count, threads_, [&](std::size_t i) {
-        out.outcomes[i].coverage = req.coverage(f.poses[i]);
-      });
-    if (req.fields) out.pressure_mpa.resize(f.count * m);
-    for (int g = 0; g < gpus; ++g) {
-      cuda::DeviceSweep& d = *slots[s][static_cast<std::size_t>(g)];
-      d.wait();
-      const std::size_t lo = std::min(f.count, static_cast<std::size_t>(g) * per_gpu);
-      const std::size_t hi = std::min(f.count, lo + per_gpu);
-      for (std::size_t i = lo; i < hi; ++i) {
-        const Coverage c = out.outcomes[i].coverage;
-        out.outcomes[i] = outcome_from_totals(d.totals()[i - lo]);
-        out.outcomes[i].coverage = req.coverage ? c : Coverage{nan, nan, nan, nan};
-      }
-      if (req.fields) std::copy(d.fields(), d.fields() + (hi - lo) * m, out.pressure_mpa.begin() + static_cast<std::ptrdiff_t>(lo * m));
-    }
-    consume(out);
-    if (progress) progress(f.first + f.count, total);
-  };
-  if (total == 0) return;
-  InFlight current = start(0, 0);
-  int slot = 0;
-  while (true) {
-    const std::size_t next_first = current.first + current.count;
-    InFlight next;
-    const bool more = next_first < total;
-    if (more) next = start(1 - slot, next_first);
-    finish(slot, current);
-    if (!more) break;
-    current = std::move(next);
-    slot = 1 - slot;
-  }
-}
 
 }  // namespace
 

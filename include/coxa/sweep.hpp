@@ -44,13 +44,14 @@ struct SweepRequest {
   // "direct": posed_model + solve_contact per pose (the reference). All give the same answers.
   std::string formulation = "batched";
   std::size_t chunk_poses = 1024;           // poses per chunk (memory bound)
-  int threads = 0;                          // CPU threads, 0 = all cores
+  int threads = 0;                          // run_sweep_cpu's threads, 0 = all cores (a Backend has its own)
   // Coverage of the moved fragment per pose (empty: coverage not computed, NaN written).
   std::function<Coverage(const Pose&)> coverage;
 };
 
-// Calls `consume` once per chunk, in pose order, from the calling thread; `progress` (if
-// set) after each chunk with (poses done, poses total). A pose that fails is recorded in its
+// The sweep on a CPU backend of request.threads threads (Backend::sweep, include/coxa/backend.hpp):
+// calls `consume` once per chunk, in pose order, from the calling thread; `progress` (if set)
+// after each chunk with (poses done, poses total). A pose that fails is recorded in its
 // outcome's status; the sweep goes on. Returns the backend's description.
 using ChunkConsumer = std::function<void(const SweepChunk&)>;
 using ProgressCallback = std::function<void(std::size_t, std::size_t)>;

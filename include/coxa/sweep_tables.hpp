@@ -37,6 +37,7 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
 // Rotation (row-major) and translation of a pose, as posed_model applies them.
 void pose_transform(const Pose& pose, double* r9, double* t3);
 
+// A pose's totals as they are (the sweep driver gives a failed pose its NaN).
 PoseOutcome outcome_from_totals(const detail::PoseTotals& totals);
 
 // How the CPU assembles a pose's first stiffness: "batched" = one matrix product W * K for a

@@ -136,11 +136,9 @@ PoseOutcome outcome_from_totals(const detail::PoseTotals& t) {
   o.status = static_cast<SolveStatus>(t.status);
   o.iterations = t.iterations;
   o.ambiguous_springs = t.ambiguous_springs;
-  const double nan = std::nan("");
-  const bool ok = o.status == SolveStatus::ok;
-  o.peak_pressure_mpa = ok ? t.peak_pressure_mpa : nan;
-  o.mean_pressure_mpa = ok ? t.mean_pressure_mpa : nan;
-  o.contact_area_mm2 = ok ? t.contact_area_mm2 : nan;
+  o.peak_pressure_mpa = t.peak_pressure_mpa;  // a failed pose's NaN is the sweep driver's
+  o.mean_pressure_mpa = t.mean_pressure_mpa;
+  o.contact_area_mm2 = t.contact_area_mm2;
   return o;
 }
 

@@ -9,27 +9,62 @@
 namespace coxa {
 namespace {
 
-TEST(Backend, CpuBatchEqualsSingleSolves) {
+// The CPU backend's sweep runs the direct path's own code per pose: bit for bit the same
+// answers and pressure maps, in pose order (the sweep's pose driver and its chunks change
+// nothing).
+TEST(Backend, CpuSweepEqualsSingleDirectSolves) {
   AnalyticHip hip;
   hip.rings = 12;
   const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
-  std::vector<MechanicsParams> params;
-  for (double mass : {50.0, 60.0, 80.0, 120.0}) {
-    Config c;
-    c.load.body_mass_kg = mass;
-    params.push_back(mechanics_params(c, model));
-  }
+  SweepRequest req;
+  req.model = &model;
+  req.fragment = cut_fragment(model, nullptr, Cut{});
+  req.params = mechanics_params(Config{}, model);
+  req.anterior_deg = {0.0, 10.0};
+  req.lateral_deg = {-5.0, 5.0, 15.0};
+  req.formulation = "direct";
+  req.fields = true;
+  req.chunk_poses = 4;  // two chunks
   auto backend = make_backend("cpu", 2);
   EXPECT_EQ(backend->name(), "cpu");
-  const auto batch = backend->solve_batch(model, params);
-  ASSERT_EQ(batch.size(), params.size());
-  for (std::size_t i = 0; i < params.size(); ++i) {
-    const ContactResult single = solve_contact(model, params[i]);
-    ASSERT_EQ(batch[i].status, SolveStatus::ok);
-    EXPECT_EQ(batch[i].pressure_mpa, single.pressure_mpa);  // same code, bit for bit
+  std::vector<PoseOutcome> outcomes;
+  std::vector<float> fields;
+  backend->sweep(req, [&](const SweepChunk& c) {
+    outcomes.insert(outcomes.end(), c.outcomes.begin(), c.outcomes.end());
+    fields.insert(fields.end(), c.pressure_mpa.begin(), c.pressure_mpa.end());
+  }, {});
+  ASSERT_EQ(outcomes.size(), 6u);
+  const std::size_t m = model.surface.size();
+  for (std::size_t i = 0; i < outcomes.size(); ++i) {
+    Pose pose;
+    pose.anterior_deg = req.anterior_deg[i / 3];
+    pose.lateral_deg = req.lateral_deg[i % 3];
+    const ContactResult single =
+        solve_pose_direct(model, req.fragment, req.params, req.joint_surface, pose);
+    ASSERT_EQ(single.status, SolveStatus::ok) << i;
+    EXPECT_EQ(outcomes[i].status, single.status) << i;
+    EXPECT_EQ(outcomes[i].iterations, single.iterations) << i;
+    EXPECT_EQ(outcomes[i].peak_pressure_mpa, single.peak_pressure_mpa) << i;  // same code, bit for bit
+    EXPECT_EQ(outcomes[i].contact_area_mm2, single.contact_area_mm2) << i;
+    for (std::size_t e = 0; e < m; ++e)
+      EXPECT_EQ(fields[i * m + e], static_cast<float>(single.pressure_mpa[e])) << i << " " << e;
   }
-  // Linear in the load while the contact set is the same: 2x mass -> 2x peak.
-  EXPECT_NEAR(batch[3].peak_pressure_mpa / batch[1].peak_pressure_mpa, 2.0, 0.05);
+}
+
+// A single analysis is solve_contact itself; linear in the load while the contact set is the
+// same: 2x mass -> 2x peak.
+TEST(Backend, SingleSolveIsLinearInTheLoad) {
+  AnalyticHip hip;
+  hip.rings = 12;
+  const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
+  std::vector<ContactResult> solved;
+  for (double mass : {60.0, 120.0}) {
+    Config c;
+    c.load.body_mass_kg = mass;
+    solved.push_back(solve_contact(model, mechanics_params(c, model)));
+    ASSERT_EQ(solved.back().status, SolveStatus::ok);
+  }
+  EXPECT_NEAR(solved[1].peak_pressure_mpa / solved[0].peak_pressure_mpa, 2.0, 0.05);
 }
 
 TEST(Backend, UnknownNameIsAConfigError) {

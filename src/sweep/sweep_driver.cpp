@@ -1,0 +1,103 @@
+// The one sweep driver, whatever the backend: enumerates the grid's poses, cuts them into
+// chunks (memory stays bounded by the chunk for any grid), keeps the backend's slots busy,
+// measures coverage on the host while the device solves, fills the defaults of poses without
+// an answer, and hands the chunks to the consumer in pose order with progress after each.
+// A backend only turns a chunk of poses into totals (PoseSolver, include/coxa/backend.hpp).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <deque>
+#include <limits>
+#include <vector>
+
+#include "coxa/backend.hpp"
+#include "coxa/error.hpp"
+#include "sweep/parallel_for.hpp"
+
+namespace coxa {
+
+namespace {
+
+// The grid's enumeration, its one home: a flat index is anterior-major (ia * nl + il), the
+// order of SweepChunk::first_pose and of the consumer's datasets.
+std::size_t pose_count(const SweepRequest& r) { return r.anterior_deg.size() * r.lateral_deg.size(); }
+
+Pose pose_at(const SweepRequest& r, std::size_t flat) {
+  const std::size_t nl = r.lateral_deg.size();
+  Pose pose;
+  pose.anterior_deg = r.anterior_deg[flat / nl];
+  pose.lateral_deg = r.lateral_deg[flat % nl];
+  return pose;
+}
+
+void check_formulation(const std::string& f) {
+  if (f != "batched" && f != "fused" && f != "direct")
+    throw ConfigError(fmt::format("sweep formulation '{}'; expected batched, fused or direct", f));
+}
+
+// What a pose without an answer reads: NaN totals for a failed solve, NaN coverage where none
+// is measured.
+void fill_defaults(PoseOutcome& o, const Coverage& coverage) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (o.status != SolveStatus::ok) o.peak_pressure_mpa = o.mean_pressure_mpa = o.contact_area_mm2 = nan;
+  o.coverage = coverage;
+}
+
+struct InFlight {
+  int slot = 0;
+  std::size_t first = 0;
+  std::vector<Pose> poses;
+};
+
+}  // namespace
+
+std::size_t Backend::chunk_poses(const SweepRequest& request) const {
+  return std::max<std::size_t>(1, request.chunk_poses);
+}
+
+void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
+                    const ProgressCallback& progress) {
+  if (!req.model) throw ConfigError("sweep: no model");
+  check_formulation(req.formulation);
+  const std::size_t total = pose_count(req);
+  if (total == 0) return;
+  const std::size_t chunk = std::max<std::size_t>(1, chunk_poses(req));
+  const std::size_t m = req.model->surface.size();
+  const int threads = host_threads();
+  const std::unique_ptr<PoseSolver> solver = pose_solver(req, std::min(chunk, total));
+  const auto slots = static_cast<std::size_t>(std::max(1, solver->slots()));
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+
+  std::deque<InFlight> flight;  // submitted, in pose order; at most one chunk per slot
+  std::size_t next = 0, submitted = 0;
+  while (next < total || !flight.empty()) {
+    // Every free slot gets the next chunk, so the device solves ahead while the host measures
+    // and consumes the oldest one.
+    while (next < total && flight.size() < slots) {
+      InFlight& f = flight.emplace_back();
+      f.slot = static_cast<int>(submitted++ % slots);
+      f.first = next;
+      f.poses.resize(std::min(chunk, total - next));
+      for (std::size_t i = 0; i < f.poses.size(); ++i) f.poses[i] = pose_at(req, next + i);
+      solver->submit(f.slot, f.poses.data(), f.poses.size());
+      next += f.poses.size();
+    }
+    const InFlight& f = flight.front();
+    const std::size_t count = f.poses.size();
+    // Coverage is host work (label depth maps): measured here, it overlaps the device's solve.
+    std::vector<Coverage> coverage(count, Coverage{nan, nan, nan, nan});
+    if (req.coverage)
+      sweep::parallel_for(count, threads, [&](std::size_t i) { coverage[i] = req.coverage(f.poses[i]); });
+    SweepChunk out;
+    out.first_pose = f.first;
+    out.outcomes.resize(count);
+    if (req.fields) out.pressure_mpa.assign(count * m, 0.0f);
+    solver->collect(f.slot, out.outcomes.data(), req.fields ? out.pressure_mpa.data() : nullptr);
+    for (std::size_t i = 0; i < count; ++i) fill_defaults(out.outcomes[i], coverage[i]);
+    consume(out);
+    if (progress) progress(f.first + count, total);
+    flight.pop_front();
+  }
+}
+
+}  // namespace coxa
