@@ -6,6 +6,7 @@
 // Prints one JSON object. Smoke: --poses 100 --rings 13 --cpu-poses 100.
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -48,15 +49,24 @@ int main(int argc, char** argv) {
   std::vector<std::size_t> sizes = {100, 1000, 10000, 100000, 1000000};
   int rings = 58;
   std::size_t cpu_poses = 4096;
-  std::vector<int> variants_run = {4, 8, 12, 15, 10, 17, 3};
+  // Every kernel policy of the one table side by side, then the weights pass alone (the probe).
+  std::vector<int> policies_run;
+  for (int p = 0; p < coxa::cuda::kPolicyCount; ++p) policies_run.push_back(p);
+  policies_run.push_back(coxa::cuda::kWeightsProbe);
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--variants")) {  // a comma-separated list
-      variants_run.clear();
-      for (const char* p = argv[i + 1]; *p;) {
-        char* end = nullptr;
-        variants_run.push_back(static_cast<int>(std::strtol(p, &end, 10)));
-        if (end == p) break;
-        p = *end == ',' ? end + 1 : end;
+    if (!std::strcmp(argv[i], "--policies")) {  // a comma-separated list of names ("weights_probe")
+      policies_run.clear();
+      std::string list = argv[i + 1];
+      for (std::size_t at = 0; at <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', at), list.size());
+        const std::string name = list.substr(at, comma - at);
+        const int p = name == "weights_probe" ? coxa::cuda::kWeightsProbe : coxa::cuda::policy_index(name);
+        if (p < 0 && p != coxa::cuda::kWeightsProbe) {
+          std::fprintf(stderr, "--policies: no kernel policy '%s' (kernels/kernel_policies.hpp)\n", name.c_str());
+          return 2;
+        }
+        policies_run.push_back(p);
+        at = comma + 1;
       }
     }
     if (!std::strcmp(argv[i], "--rings")) rings = std::atoi(argv[i + 1]);
@@ -115,7 +125,7 @@ int main(int argc, char** argv) {
     }, {});
     const double wall = seconds_since(t0);
     // The kernel alone, on one chunk of all poses, timed with CUDA events (best of 3), for
-    // each kernel variant side by side.
+    // each kernel policy side by side.
     const coxa::SweepTables tables = coxa::build_sweep_tables(model, req.fragment, req.params, req.joint_surface);
     std::vector<double> buf(poses * coxa::cuda::kPoseDoubles);
     for (std::size_t i = 0; i < poses; ++i) {
@@ -125,28 +135,28 @@ int main(int argc, char** argv) {
       coxa::pose_transform(p, buf.data() + i * coxa::cuda::kPoseDoubles, buf.data() + i * coxa::cuda::kPoseDoubles + 9);
     }
     double kernel_ms = 1e300, device_bytes = 0, rescans = 0, reverts = 0;
-    std::string variants;
-    for (int variant : variants_run) {
-      coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, variant);
+    std::string policies;
+    for (int policy : policies_run) {
+      coxa::cuda::DeviceSweep dev(0, tables.view(), poses, false, policy);
       double best = 1e300;
       for (int rep = 0; rep < 3; ++rep) {
         dev.launch(buf.data(), poses);
         dev.wait();
         best = std::min(best, dev.kernel_ms());
       }
-      if (variant == coxa::cuda::kDefaultKernelVariant) {  // how often the one-scan passes decided twice
+      if (policy == coxa::cuda::chosen_policy()) {  // how often the one-scan passes decided twice
         for (std::size_t i = 0; i < poses; ++i) {
           rescans += dev.totals()[i].rescans;
           reverts += dev.totals()[i].reverts;
         }
-      }
-      if (variant == coxa::cuda::kDefaultKernelVariant) {
         kernel_ms = best;
         device_bytes = static_cast<double>(dev.device_bytes());
       }
-      char item[96];
-      std::snprintf(item, sizeof item, "%s\"variant_%d_ms\": %.4f", variants.empty() ? "" : ", ", variant, best);
-      variants += item;
+      char item[128];
+      std::snprintf(item, sizeof item, "%s\"%s_ms\": %.4f", policies.empty() ? "" : ", ",
+                    policy == coxa::cuda::kWeightsProbe ? "weights_probe" : coxa::cuda::kKernelPolicies[policy].name,
+                    best);
+      policies += item;
     }
     // Candidates per pose from the unmoved weights (the assembly's work).
     double cand = 0;
@@ -165,11 +175,11 @@ int main(int argc, char** argv) {
                   "%s    {\"poses\": %zu, \"ok\": %zu, \"mean_iterations\": %.3f, \"mean_candidates\": %.0f, "
                   "\"end_to_end_s\": %.6f, \"pose_solves_per_s\": %.1f, \"kernel_ms\": %.4f, "
                   "\"kernel_pose_solves_per_s\": %.1f, \"device_mib\": %.1f, \"fp64_fraction_of_peak\": %.4f, "
-                  "\"scan_rescans_per_pose\": %.4f, \"scan_reverts_per_pose\": %.4f, \"kernel_variants\": {%s}}",
+                  "\"scan_rescans_per_pose\": %.4f, \"scan_reverts_per_pose\": %.4f, \"kernel_policies\": {%s}}",
                   rows.empty() ? "" : ",\n", poses, ok, mean_it, cand, wall,
                   static_cast<double>(poses) / wall, kernel_ms, static_cast<double>(poses) / (kernel_ms * 1e-3),
                   device_bytes / (1 << 20), flops / (kernel_ms * 1e-3) / fp64_peak,
-                  rescans / static_cast<double>(poses), reverts / static_cast<double>(poses), variants.c_str());
+                  rescans / static_cast<double>(poses), reverts / static_cast<double>(poses), policies.c_str());
     rows += row;
     std::fprintf(stderr, "%s\n", row);
   }

@@ -29,19 +29,18 @@ namespace {
 // host's chunk (which bounds the memory of the maps when they are asked for).
 constexpr std::size_t kMinDeviceChunk = 1 << 17;
 
-// COXA_CUDA_KERNEL_VARIANT picks a kernel variant (kernels/sweep_device.hpp) for benchmarks
-// and tests; unset, the default chosen by the benchmark.
-int kernel_variant() {
-  const char* env = std::getenv("COXA_CUDA_KERNEL_VARIANT");
-  if (!env || !*env) return cuda::kDefaultKernelVariant;
-  const int v = std::atoi(env);
-  if (!cuda::is_kernel_variant(v)) {
-    std::string known;  // from the one list of variants (sweep_device.hpp)
-    for (int k = 0; k < 64; ++k)
-      if (cuda::is_kernel_variant(k)) known += (known.empty() ? "" : ", ") + std::to_string(k);
-    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_VARIANT = '{}'; expected one of {}", env, known));
+// COXA_CUDA_KERNEL_POLICY picks a kernel policy by name (kernels/kernel_policies.hpp) for
+// benchmarks and tests; unset, the chosen one (the measured winner).
+int kernel_policy() {
+  const char* env = std::getenv("COXA_CUDA_KERNEL_POLICY");
+  if (!env || !*env) return cuda::chosen_policy();
+  const int p = cuda::policy_index(env);
+  if (p < 0) {
+    std::string known;  // from the one table of policies
+    for (const cuda::KernelPolicy& k : cuda::kKernelPolicies) known += (known.empty() ? "" : ", ") + std::string(k.name);
+    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_POLICY = '{}'; expected one of {}", env, known));
   }
-  return v;
+  return p;
 }
 
 // Two slots (double buffering) of one DeviceSweep per GPU; a chunk is split evenly over the GPUs.
@@ -58,7 +57,7 @@ class CudaPoseSolver final : public PoseSolver {
     for (auto& slot : slots_)
       for (int g = 0; g < gpus_; ++g)
         slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu_),
-                                                           req.fields, kernel_variant()));
+                                                           req.fields, kernel_policy()));
     spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU",
                  gpus_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20));
   }

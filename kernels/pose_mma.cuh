@@ -1,4 +1,4 @@
-// The weights-and-assembly pass on the FP64 tensor cores (variant 15): the stiffness sums of a
+// The weights-and-assembly pass on the FP64 tensor cores (the lockstep_tensor_core policy): the stiffness sums of a
 // block's poses are the product W (poses x rows) . Khat (rows x 42) of sweep-math.md, taken
 // tile by tile with warp matrix multiply-accumulates (WMMA, 8 x 8 x 4 doubles) instead of 42
 // multiply-adds per row on every thread. Each thread still computes its pose's weights, area

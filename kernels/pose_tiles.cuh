@@ -101,33 +101,21 @@ __device__ void for_each_weights_tile(const detail::PoseTablesView& v, WeightsTi
   __syncthreads();  // the last tile is consumed before the caller reuses the shared memory
 }
 
-// How a tiled pass adds to the pose's sums: a group's local sums per tile, added to the pose's
-// at the end of each tile (kSumsPerTile); the same in two walks per tile, 21 stiffness
-// accumulators at a time (kSumsInTwoWalks, detail::SumsPart); or one group's local sums kept
-// across the tiles and added when the group ends (kSumsAcrossTiles, detail::GroupWalk), so the
-// pose's sums are not touched inside the tile loops.
-enum TiledSums : int { kSumsPerTile = 0, kSumsInTwoWalks = 1, kSumsAcrossTiles = 2 };
-
-template <int kSums = kSumsPerTile>
-__device__ void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
-                                   const detail::PoseBits& bits, detail::PoseSums& s, bool live,
-                                   WeightsTile& tile) {
+// The weights pass over shared-memory tiles: one group's local sums are kept across the tiles
+// and added when the group ends (detail::GroupWalk), so the pose's sums are not touched inside
+// the tile loops.
+__device__ inline void tiled_pose_weights(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                                          const detail::PoseBits& bits, detail::PoseSums& s, bool live,
+                                          WeightsTile& tile) {
   detail::clear_sums(s);
   if (live) detail::clear_candidates(v, bits);
   detail::GroupWalk walk;
   detail::walk_begin(walk);
   for_each_weights_tile(v, tile, [&](int, int) { return live; },
                         [&](const detail::PoseTablesView& t, int e0, int e1) {
-                          if (kSums == kSumsAcrossTiles) {
-                            detail::walk_weights(t, f, bits, s, walk, e0, e1);
-                          } else if (kSums == kSumsInTwoWalks) {
-                            detail::weights_over<true, detail::kStiffnessSums>(t, f, bits, s, e0, e1, nullptr);
-                            detail::weights_over<true, detail::kCheckSums>(t, f, bits, s, e0, e1, nullptr);
-                          } else {
-                            detail::weights_over<true>(t, f, bits, s, e0, e1, nullptr);
-                          }
+                          detail::walk_weights(t, f, bits, s, walk, e0, e1);
                         });
-  if (kSums == kSumsAcrossTiles && live) detail::walk_end(walk, s);
+  if (live) detail::walk_end(walk, s);
   if (live) detail::activate_candidates(v, bits);
 }
 
@@ -165,25 +153,17 @@ union __align__(32) LockstepShared {
 
 
 // The decision half of one active-set pass of the block's poses after their solve (go: this
-// pose has a new solution): the next set, in one scan (kScan: detail::loop_scan, the block
-// running the exact decision pass only when a pose needs it) or, without it, a scale pass and a
-// decision pass (pose_iterate's cached path, kept to measure what the scan saves).
-template <bool kScan>
-__device__ void lockstep_decide(const detail::PoseTablesView& v, const detail::PoseBits& b,
-                                const detail::PoseSums& sums, detail::PoseLoop& L, bool go, LockstepShared& smem) {
+// pose has a new solution): the next set in one scan (detail::loop_scan), the block running the
+// exact decision pass only when a pose needs it (a strain within the tolerance).
+__device__ inline void lockstep_decide(const detail::PoseTablesView& v, const detail::PoseBits& b,
+                                       const detail::PoseSums& sums, detail::PoseLoop& L, bool go,
+                                       LockstepShared& smem) {
   double* b_tile = smem.b;
-  bool decide = go;
-  if (kScan) {
-    if (go) detail::loop_scan_begin(v, sums, L);
-    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
-      if (go) detail::loop_scan(t, b, L, e0, e1);
-    });
-    decide = go && !detail::loop_scan_finish(v, b, L);
-  } else {
-    for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
-      if (go) detail::loop_scale(t, b, L, e0, e1, nullptr, nullptr);
-    });
-  }
+  if (go) detail::loop_scan_begin(v, sums, L);
+  for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
+    if (go) detail::loop_scan(t, b, L, e0, e1);
+  });
+  const bool decide = go && !detail::loop_scan_finish(v, b, L);
   if (__syncthreads_or(decide)) {
     if (decide) detail::loop_decide_begin(v, sums, L);
     for_each_strain_tile(v, b_tile, [&](const detail::PoseTablesView& t, int e0, int e1) {
@@ -193,36 +173,22 @@ __device__ void lockstep_decide(const detail::PoseTablesView& v, const detail::P
 }
 
 // One active-set pass of the block's poses after their solve: the decision (lockstep_decide),
-// then the sums move to the next set over shared-memory tiles (kTiledUpdate; tiles where no
-// pose of the block changes a spring are skipped) or by each thread reading the rows it changes
-// from L2. kSums: as in tiled_pose_weights.
-template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile>
-__device__ void lockstep_pass(const detail::PoseTablesView& v, const detail::PoseFrame& f,
-                              const detail::PoseBits& b, detail::PoseSums& sums, detail::PoseLoop& L, bool go,
-                              LockstepShared& smem) {
-  lockstep_decide<kScan>(v, b, sums, L, go, smem);
-  if (!kTiledUpdate) {
-    if (go) detail::loop_update(v, f, b, sums, L, nullptr);
-  } else {
-    const bool move = go && detail::loop_update_begin(v, b, sums, L);
-    detail::GroupWalk walk;
-    detail::walk_begin(walk);
-    if (__syncthreads_or(move))
-      for_each_weights_tile(v, smem.weights,
-                            [&](int e0, int e1) { return move && detail::rows_to_move(b, L.rebuild, e0, e1); },
-                            [&](const detail::PoseTablesView& t, int e0, int e1) {
-                              if (kSums == kSumsAcrossTiles) {
-                                detail::walk_update(t, f, b, sums, L.rebuild, walk, e0, e1);
-                              } else if (kSums == kSumsInTwoWalks) {
-                                detail::loop_update_rows<detail::kStiffnessSums>(t, f, b, sums, L.rebuild, e0, e1,
-                                                                                 nullptr);
-                                detail::loop_update_rows<detail::kCheckSums>(t, f, b, sums, L.rebuild, e0, e1, nullptr);
-                              } else {
-                                detail::loop_update_rows(t, f, b, sums, L.rebuild, e0, e1, nullptr);
-                              }
-                            });
-    if (kSums == kSumsAcrossTiles && move) detail::walk_end(walk, sums);
-  }
+// then the sums move to the next set over shared-memory tiles (tiles where no pose of the block
+// changes a spring are skipped), one group's local sums kept across the tiles.
+__device__ inline void lockstep_pass(const detail::PoseTablesView& v, const detail::PoseFrame& f,
+                                     const detail::PoseBits& b, detail::PoseSums& sums, detail::PoseLoop& L,
+                                     bool go, LockstepShared& smem) {
+  lockstep_decide(v, b, sums, L, go, smem);
+  const bool move = go && detail::loop_update_begin(v, b, sums, L);
+  detail::GroupWalk walk;
+  detail::walk_begin(walk);
+  if (__syncthreads_or(move))
+    for_each_weights_tile(v, smem.weights,
+                          [&](int e0, int e1) { return move && detail::rows_to_move(b, L.rebuild, e0, e1); },
+                          [&](const detail::PoseTablesView& t, int e0, int e1) {
+                            detail::walk_update(t, f, b, sums, L.rebuild, walk, e0, e1);
+                          });
+  if (move) detail::walk_end(walk, sums);
 }
 
 // After the block's last pass: each live pose's status, pressures (and map) and totals.

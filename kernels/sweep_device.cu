@@ -4,13 +4,13 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coxa/detail/pose_solve.hpp"
 #include "cuda_check.hpp"
 #include "pose_mma.cuh"
 #include "pose_tiles.cuh"
-#include "sweep_cusolver.hpp"
 #include "sweep_device.hpp"
 
 namespace coxa::cuda {
@@ -18,10 +18,11 @@ namespace coxa::cuda {
 namespace {
 
 // One pose per thread: weights and assembly, then the active-set iteration, each thread reading
-// the tables from L2 (variant 4: the simplest kernel, kept as the reference the lockstep ones
-// are measured against); its bit sets are interleaved across poses (stride = poses) so a
-// warp's reads of them coalesce.
-__global__ void __launch_bounds__(128, 4)
+// the tables from L2 (the reference policy: the simplest kernel, what the lockstep ones are
+// checked against); its bit sets are interleaved across poses (stride = poses) so a warp's
+// reads of them coalesce.
+template <int kMinBlocks>
+__global__ void __launch_bounds__(kThreadsPerBlock, kMinBlocks)
 per_thread_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                        std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                        float* __restrict__ fields) {
@@ -34,10 +35,10 @@ per_thread_pose_kernel(detail::PoseTablesView v, const double* __restrict__ pose
   totals[th.q] = t;
 }
 
-// The tiled weights-and-assembly pass alone (variant 3), to split the time between the passes
-// in the benchmark; its totals are not answers: a checksum of every sum, so the compiler
+// The tiled weights-and-assembly pass alone (kWeightsProbe), to split the time between the
+// passes in the benchmark; its totals are not answers: a checksum of every sum, so the compiler
 // cannot drop any of the assembly.
-__global__ void __launch_bounds__(128, 4)
+__global__ void __launch_bounds__(kThreadsPerBlock, 4)
 weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                       std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals, float*) {
   __shared__ WeightsTile tile;
@@ -55,11 +56,10 @@ weights_timing_kernel(detail::PoseTablesView v, const double* __restrict__ poses
 }
 
 // The active-set passes with the block's poses in lockstep (pose_tiles.cuh: lockstep_pass).
-// kMinBlocks: the blocks per SM the compiler must fit (4: 128 registers a thread, with spills;
-// 3: 168; 2: 255) - occupancy against spills, for the benchmark to decide.
-// kMmaWeights: the weights pass's stiffness sums from the FP64 tensor cores (pose_mma.cuh).
-template <bool kScan, bool kTiledUpdate, int kSums = kSumsPerTile, int kMinBlocks = 4, bool kMmaWeights = false>
-__global__ void __launch_bounds__(128, kMinBlocks)
+// kMinBlocks: the blocks per SM the compiler must fit; kMmaWeights: the weights pass's stiffness
+// sums from the FP64 tensor cores (pose_mma.cuh). The policy's knobs (kernel_policies.hpp).
+template <int kMinBlocks, bool kMmaWeights>
+__global__ void __launch_bounds__(kThreadsPerBlock, kMinBlocks)
 lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses, int count,
                      std::uint32_t* __restrict__ bits, detail::PoseTotals* __restrict__ totals,
                      float* __restrict__ fields) {
@@ -70,13 +70,13 @@ lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
     __shared__ __align__(32) MmaStage stage;
     mma_pose_weights(v, th.frame, th.bits, sums, th.live, smem.weights, stage);
   } else {
-    tiled_pose_weights<kSums>(v, th.frame, th.bits, sums, th.live, smem.weights);
+    tiled_pose_weights(v, th.frame, th.bits, sums, th.live, smem.weights);
   }
   detail::PoseLoop L;
   detail::loop_begin(v, th.frame, sums, th.live, L);
   while (__syncthreads_or(L.running)) {
     const bool go = L.running && detail::loop_solve(v, th.frame, sums, L);
-    lockstep_pass<kScan, kTiledUpdate, kSums>(v, th.frame, th.bits, sums, L, go, smem);
+    lockstep_pass(v, th.frame, th.bits, sums, L, go, smem);
   }
   lockstep_finish(v, th, L, smem, totals, fields);
 }
@@ -84,28 +84,30 @@ lockstep_pose_kernel(detail::PoseTablesView v, const double* __restrict__ poses,
 using PoseKernel = void (*)(detail::PoseTablesView, const double*, int, std::uint32_t*, detail::PoseTotals*,
                             float*);
 
-// The kernel of each one-launch variant (sweep_device.hpp); nullptr for the cuSOLVER paths.
-PoseKernel pose_kernel(int variant) {
-  switch (variant) {
-    case 3: return weights_timing_kernel;
-    case 4: return per_thread_pose_kernel;
-    case 6: return lockstep_pose_kernel<false, false>;
-    case 7: return lockstep_pose_kernel<true, false>;
-    case 8: return lockstep_pose_kernel<true, true>;
-    case 11: return lockstep_pose_kernel<true, true, kSumsInTwoWalks>;
-    case 12: return lockstep_pose_kernel<true, true, kSumsAcrossTiles>;
-    case 13: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 3>;
-    case 14: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 2>;
-    case 15: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 3, true>;
-    case 16: return lockstep_pose_kernel<true, true, kSumsAcrossTiles, 2, true>;
-    default: return nullptr;
-  }
+// The kernel of policy I, its knobs read from the one table.
+template <int I>
+PoseKernel kernel_of_policy() {
+  constexpr KernelPolicy p = kKernelPolicies[I];
+  if constexpr (!p.lockstep)
+    return per_thread_pose_kernel<p.min_blocks_per_sm>;
+  else
+    return lockstep_pose_kernel<p.min_blocks_per_sm, p.tensor_core_weights>;
+}
+template <int... I>
+PoseKernel kernel_of(int policy, std::integer_sequence<int, I...>) {
+  PoseKernel k = nullptr;
+  ((k = policy == I ? kernel_of_policy<I>() : k), ...);
+  return k;
+}
+PoseKernel pose_kernel(int policy) {
+  if (policy == kWeightsProbe) return weights_timing_kernel;
+  return kernel_of(policy, std::make_integer_sequence<int, kPolicyCount>{});
 }
 }  // namespace
 
 struct DeviceSweep::Impl {
   int device = 0;
-  int variant = kDefaultKernelVariant;
+  int policy = chosen_policy();
   detail::PoseTablesView view;  // device pointers
   std::size_t max_poses = 0, count = 0, bytes = 0;
   bool fields = false;
@@ -119,7 +121,6 @@ struct DeviceSweep::Impl {
   float* h_fields = nullptr;
   cudaStream_t stream = nullptr;
   cudaEvent_t start = nullptr, stop = nullptr;
-  std::unique_ptr<CusolverPasses> cusolver;  // variants 10 and 17
 
   void* device_alloc(std::size_t n) {
     void* d = nullptr;
@@ -138,13 +139,13 @@ struct DeviceSweep::Impl {
 };
 
 DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_t max_poses,
-                         bool fields, int kernel_variant)
+                         bool fields, int policy)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
-  if (!(is_kernel_variant(kernel_variant) || kernel_variant == kWeightsTimingVariant))
-    throw std::logic_error("DeviceSweep: no kernel variant " + std::to_string(kernel_variant));
+  if (!((policy >= 0 && policy < kPolicyCount) || policy == kWeightsProbe))
+    throw std::logic_error("DeviceSweep: no kernel policy " + std::to_string(policy));
   m.device = device;
-  m.variant = kernel_variant;
+  m.policy = policy;
   m.max_poses = max_poses;
   m.fields = fields;
   COXA_CUDA_CHECK(cudaSetDevice(device));
@@ -181,8 +182,6 @@ DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_
   COXA_CUDA_CHECK(cudaStreamCreateWithFlags(&m.stream, cudaStreamNonBlocking));
   COXA_CUDA_CHECK(cudaEventCreate(&m.start));
   COXA_CUDA_CHECK(cudaEventCreate(&m.stop));
-  if (m.variant == 10 || m.variant == 17)
-    m.cusolver = std::make_unique<CusolverPasses>(m.view, max_poses, m.stream, m.variant == 17);
 }
 
 DeviceSweep::~DeviceSweep() {
@@ -190,7 +189,6 @@ DeviceSweep::~DeviceSweep() {
   // Destructors must not throw: errors here are ignored (the process is tearing down).
   cudaSetDevice(m.device);
   if (m.stream) cudaStreamSynchronize(m.stream);
-  m.cusolver.reset();
   for (void* p : m.owned) cudaFree(p);
   if (m.h_poses) cudaFreeHost(m.h_poses);
   if (m.h_totals) cudaFreeHost(m.h_totals);
@@ -211,14 +209,10 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
                                   cudaMemcpyHostToDevice, m.stream));
   const std::size_t n = static_cast<std::size_t>(m.view.n);
   if (m.fields) COXA_CUDA_CHECK(cudaMemsetAsync(m.d_fields, 0, count * n * sizeof(float), m.stream));
-  constexpr int kThreads = 128;
-  const int blocks = static_cast<int>((count + kThreads - 1) / kThreads);
+  const int blocks = static_cast<int>((count + kThreadsPerBlock - 1) / kThreadsPerBlock);
   COXA_CUDA_CHECK(cudaEventRecord(m.start, m.stream));
-  if (m.cusolver)
-    m.cusolver->run(m.d_poses, static_cast<int>(count), m.d_bits, m.d_totals, m.d_fields);
-  else
-    pose_kernel(m.variant)<<<blocks, kThreads, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count), m.d_bits,
-                                                              m.d_totals, m.d_fields);
+  pose_kernel(m.policy)<<<blocks, kThreadsPerBlock, 0, m.stream>>>(m.view, m.d_poses, static_cast<int>(count),
+                                                                  m.d_bits, m.d_totals, m.d_fields);
   COXA_CUDA_CHECK(cudaGetLastError());
   COXA_CUDA_CHECK(cudaEventRecord(m.stop, m.stream));
   COXA_CUDA_CHECK(cudaMemcpyAsync(m.h_totals, m.d_totals, count * sizeof(detail::PoseTotals),
@@ -235,9 +229,7 @@ void DeviceSweep::wait() {
 
 const detail::PoseTotals* DeviceSweep::totals() const { return impl_->h_totals; }
 const float* DeviceSweep::fields() const { return impl_->h_fields; }
-std::size_t DeviceSweep::device_bytes() const {
-  return impl_->bytes + (impl_->cusolver ? impl_->cusolver->device_bytes() : 0);
-}
+std::size_t DeviceSweep::device_bytes() const { return impl_->bytes; }
 
 double DeviceSweep::kernel_ms() const {
   float ms = 0.0f;

@@ -22,7 +22,9 @@ gtest_discover_tests(coxa_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
 # GPU machine. Without a GPU (or without the CUDA build) every test in it says why and skips.
 file(GLOB COXA_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/*.cpp)
 add_executable(coxa_gpu_tests ${COXA_GPU_TESTS})
-target_include_directories(coxa_gpu_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+# kernels/ for the one table of kernel policies (plain C++, also without the CUDA build).
+target_include_directories(coxa_gpu_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests
+                                                  ${PROJECT_SOURCE_DIR}/kernels)
 target_link_libraries(coxa_gpu_tests PRIVATE coxa_core GTest::gtest_main)
 if(COXA_WITH_CUDA)
   target_link_libraries(coxa_gpu_tests PRIVATE coxa_cuda)

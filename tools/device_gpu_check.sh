@@ -4,13 +4,14 @@
 # the CUDA backend for sm_90, run the GPU tests, compute-sanitizer memcheck and racecheck on
 # the pose kernel, and the GPU sweep benchmark. Logs and JSON land in $OUT/all.tar.gz.
 # Usage (from the repository root, .device carried): tools/device_gpu_check.sh [bench args]
-# COXA_CHECK_VARIANTS="6 7" runs the equivalence tests once more per named variant (the GPU
-# suite already runs every variant against the CPU: CudaSweep.EverySolvePathEqualsCpu);
-# COXA_CHECK_SANITIZE="memcheck:4 racecheck:6" the sanitizer runs (tool:variant);
+# Kernel policies are named (kernels/kernel_policies.hpp); the GPU suite runs every policy
+# against the CPU (CudaSweep.EveryKernelPolicyEqualsCpu).
+# COXA_CHECK_POLICIES="lockstep" runs the equivalence tests once more per named policy;
+# COXA_CHECK_SANITIZE="memcheck:per_thread racecheck:lockstep" the sanitizer runs (tool:policy);
 # COXA_CHECK_PREBUILT=/abs/build/dir skips the build: it runs the binaries built elsewhere
 # (tools/build_for_device.sh; carry .device and its three binaries), which saves the minutes of device
 # time the CUDA build takes. Their compiled-in paths point at that directory, so it is linked there.
-# COXA_CHECK_NCU=1 adds Nsight Compute profiles (COXA_CHECK_NCU_VARIANTS, default 12); a blank
+# COXA_CHECK_NCU=1 adds Nsight Compute profiles (COXA_CHECK_NCU_POLICIES, default lockstep); a blank
 # COXA_CHECK_SANITIZE (" ") runs no sanitizer.
 set -uo pipefail
 # Every log lands in $W; after each stage publish packs them all into $OUT/all.tar.gz (a lent
@@ -59,42 +60,42 @@ cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >/tmp/kernels.sass 2>&1 && \
 publish
 cd build/gpu
 ./tests/coxa_gpu_tests --gtest_filter='CudaSweep*:Backend*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
-for variant in ${COXA_CHECK_VARIANTS:-}; do
-  COXA_CUDA_KERNEL_VARIANT=$variant ./tests/coxa_gpu_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_variant_$variant.log" 2>&1
-  echo "kernel variant $variant: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_variant_$variant.log" | tr '\n' ' ')"
+for policy in ${COXA_CHECK_POLICIES:-}; do
+  COXA_CUDA_KERNEL_POLICY=$policy ./tests/coxa_gpu_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_policy_$policy.log" 2>&1
+  echo "kernel policy $policy: exit $? $(grep -E '^\[  (PASSED|FAILED) ' "$OUT/gpu_tests_policy_$policy.log" | tr '\n' ' ')"
 done
 publish
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
 echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
 publish
-# COXA_CHECK_NCU=1: Nsight Compute on one launch of each kernel of COXA_CHECK_NCU_VARIANTS
-# (default 12, the default kernel) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
+# COXA_CHECK_NCU=1: Nsight Compute on one launch of each kernel of COXA_CHECK_NCU_POLICIES
+# (default lockstep, the chosen policy) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
 # SASS with its sampled stalls per instruction (source page, CSV, gzipped) - where the time goes.
 if [ -n "${COXA_CHECK_NCU:-}" ]; then
-  for v in ${COXA_CHECK_NCU_VARIANTS:-12}; do
+  for v in ${COXA_CHECK_NCU_POLICIES:-lockstep}; do
     # The bench's first launch is a 16-pose warm-up: the second (its first sweep) is profiled.
-    COXA_CUDA_KERNEL_VARIANT=$v timeout 150 ncu --kernel-name regex:pose --launch-skip 1 --launch-count 1 --set full -o "/tmp/ncu_$v" \
-      ./bench/coxa_bench_cuda_sweep --poses 100000 --variants "$v" --cpu-poses 16 >"$OUT/ncu_run_$v.log" 2>&1
+    COXA_CUDA_KERNEL_POLICY=$v timeout 150 ncu --kernel-name regex:pose --launch-skip 1 --launch-count 1 --set full -o "/tmp/ncu_$v" \
+      ./bench/coxa_bench_cuda_sweep --poses 100000 --policies "$v" --cpu-poses 16 >"$OUT/ncu_run_$v.log" 2>&1
     ncu -i "/tmp/ncu_$v.ncu-rep" --page details >"$OUT/ncu_$v.txt" 2>&1
     ncu -i "/tmp/ncu_$v.ncu-rep" --page source --csv --print-source sass 2>&1 | gzip >"$OUT/ncu_source_$v.csv.gz"
-    echo "ncu variant $v:"
+    echo "ncu policy $v:"
     grep -E "Duration|Throughput|Stall|Achieved Occupancy|Registers Per|Warp Cycles Per Issued|Issued Ipc" "$OUT/ncu_$v.txt" | head -24
     publish
   done
 fi
-# COXA_CHECK_SANITIZE: tool:variant pairs (racecheck matters for the shared-memory variants),
+# COXA_CHECK_SANITIZE: tool:policy pairs (racecheck matters for the shared-memory policies),
 # last because the slowest; COXA_CHECK_SANITIZE_FILTER the test they run (a smaller one for racecheck).
-for pair in ${COXA_CHECK_SANITIZE:-memcheck:12 racecheck:12 memcheck:10}; do
+for pair in ${COXA_CHECK_SANITIZE:-memcheck:lockstep racecheck:lockstep memcheck:lockstep_tensor_core racecheck:lockstep_tensor_core}; do
   tool=${pair%%:*}; variant=${pair##*:}
-  # COXA_CHECK_SANITIZE_CMD (say "./bench/coxa_bench_cuda_sweep --poses 1000 --variants %v
-  # --cpu-poses 16", %v standing for the pair's variant) runs that instead of the test: the
-  # named variant's kernels alone, small.
+  # COXA_CHECK_SANITIZE_CMD (say "./bench/coxa_bench_cuda_sweep --poses 1000 --policies %v
+  # --cpu-poses 16", %v standing for the pair's policy) runs that instead of the test: the
+  # named policy's kernel alone, small.
   cmd=${COXA_CHECK_SANITIZE_CMD:-}
   cmd=${cmd//%v/$variant}
-  COXA_CUDA_KERNEL_VARIANT=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
+  COXA_CUDA_KERNEL_POLICY=$variant timeout ${COXA_CHECK_SANITIZE_TIMEOUT:-240} compute-sanitizer --tool $tool \
     --error-exitcode 9 ${cmd:-./tests/coxa_gpu_tests --gtest_filter="${COXA_CHECK_SANITIZE_FILTER:-CudaSweep.EqualsCpuOnSeededRandomModelsLoadsAndGrids}"} \
     >"$OUT/sanitizer_${tool}_$variant.log" 2>&1
-  echo "compute-sanitizer $tool variant $variant: exit $? ($(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_${tool}_$variant.log") clean summaries)"
+  echo "compute-sanitizer $tool policy $variant: exit $? ($(grep -cE 'ERROR SUMMARY: 0 errors|RACECHECK SUMMARY: 0 hazards' "$OUT/sanitizer_${tool}_$variant.log") clean summaries)"
   tail -2 "$OUT/sanitizer_${tool}_$variant.log"
   publish
 done

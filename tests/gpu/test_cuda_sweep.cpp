@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <initializer_list>
 #include <random>
 #include <string>
 
@@ -21,6 +20,7 @@
 #include "coxa/ct_prepare.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/sweep.hpp"
+#include "kernel_policies.hpp"
 #include "test_support.hpp"
 
 namespace coxa {
@@ -103,21 +103,22 @@ int expect_same(const SweepRequest& req) {
   return ok;
 }
 
-// Runs fn once per named kernel variant with COXA_CUDA_KERNEL_VARIANT set to it (the backend
-// reads it when it is made), then restores the variable.
+// Runs fn once per kernel policy of the one table (kernel_policies.hpp) with
+// COXA_CUDA_KERNEL_POLICY set to its name (the backend reads it when it is made), then restores
+// the variable: every kept policy is checked, whichever is the default.
 template <class Fn>
-void for_each_variant(std::initializer_list<const char*> variants, Fn fn) {
-  const char* before = std::getenv("COXA_CUDA_KERNEL_VARIANT");
+void for_each_policy(Fn fn) {
+  const char* before = std::getenv("COXA_CUDA_KERNEL_POLICY");
   const std::string saved = before ? before : "";
-  for (const char* variant : variants) {
-    SCOPED_TRACE(std::string("kernel variant ") + variant);
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", variant, 1);
+  for (const cuda::KernelPolicy& policy : cuda::kKernelPolicies) {
+    SCOPED_TRACE(std::string("kernel policy ") + policy.name + " (" + cuda::role_name(policy.role) + ")");
+    ::setenv("COXA_CUDA_KERNEL_POLICY", policy.name, 1);
     fn();
   }
   if (before)
-    ::setenv("COXA_CUDA_KERNEL_VARIANT", saved.c_str(), 1);
+    ::setenv("COXA_CUDA_KERNEL_POLICY", saved.c_str(), 1);
   else
-    ::unsetenv("COXA_CUDA_KERNEL_VARIANT");
+    ::unsetenv("COXA_CUDA_KERNEL_POLICY");
 }
 
 // Seeded random sockets, loads, cuts and grids; every trial compared pose by pose.
@@ -161,30 +162,16 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
   expect_same_on_random_trials(6);
 }
 
-// Every kernel variant that gives answers - the in-register factorization in the lockstep and
-// per-thread kernels, cuSOLVER's batched potrf/potrs (10) and with it cuSPARSE's product for the
-// update (17) - against the CPU, so no solve path goes unchecked whichever is the default.
-TEST(CudaSweep, EverySolvePathEqualsCpu) {
+// Every kernel policy (the per-thread reference, the chosen lockstep kernel, the experimental
+// one) against the CPU.
+TEST(CudaSweep, EveryKernelPolicyEqualsCpu) {
   SKIP_WITHOUT_GPU();
-  for_each_variant({"4", "6", "7", "8", "10", "11", "12", "13", "14", "15", "16", "17"},
-                   [] { expect_same_on_random_trials(3); });
-}
-
-// The cuSPARSE update (17) with room for one pose's whole row at a time (the capacity is raised
-// to the triangle count): a pass that rebuilds or changes much is multiplied in many ranges of
-// poses, which must give the answers of one product.
-TEST(CudaSweep, TheSparseUpdateInRangesOfPosesEqualsCpu) {
-  SKIP_WITHOUT_GPU();
-  struct Entries {  // set for this test only, also if it fails
-    Entries() { ::setenv("COXA_CUDA_SPARSE_ENTRIES", "1", 1); }
-    ~Entries() { ::unsetenv("COXA_CUDA_SPARSE_ENTRIES"); }
-  } entries;
-  for_each_variant({"17"}, [] { expect_same_on_random_trials(2); });
+  for_each_policy([] { expect_same_on_random_trials(3); });
 }
 
 // A load that lifts the pelvis off most of the head: the first pass drops most springs, so the
 // sums are rebuilt over the next set and whole tiles leave it (the tiled update's skip rule).
-TEST(CudaSweep, EveryPathEqualsCpuWhenTheFirstPassDropsMostSprings) {
+TEST(CudaSweep, EveryPolicyEqualsCpuWhenTheFirstPassDropsMostSprings) {
   SKIP_WITHOUT_GPU();
   AnalyticHip hip;
   hip.rings = 48;
@@ -201,7 +188,7 @@ TEST(CudaSweep, EveryPathEqualsCpuWhenTheFirstPassDropsMostSprings) {
   req.params = mechanics_params(config, model);
   req.anterior_deg = {-20, -5, 10, 25};
   req.lateral_deg = {-15, 0, 15, 30};
-  for_each_variant({"4", "8", "10", "11", "12", "15", "17"}, [&] { EXPECT_GT(expect_same(req), 8); });
+  for_each_policy([&] { EXPECT_GT(expect_same(req), 8); });
 }
 
 TEST(CudaSweep, EqualsCpuOnADysplasticPhantomWithAMovedFragment) {

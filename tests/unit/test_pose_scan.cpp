@@ -233,56 +233,8 @@ void expect_same_sums(const detail::PoseSums& a, const detail::PoseSums& b) {
   EXPECT_EQ(a.set_hash, b.set_hash);
 }
 
-// The GPU variant that adds the stiffness sums in two walks per tile (detail::SumsPart) must
-// give the one-walk sums, for the weights pass and for a pass's update.
-TEST(PoseScan, TwoWalksOverATileGiveTheSameSums) {
-  const Socket s = socket(24);
-  const MechanicsParams params = mechanics_params(Config{}, s.model);
-  const SweepTables tables = build_sweep_tables(s.model, s.fragment, params, JointSurfaceConfig{});
-  const detail::PoseTablesView v = tables.view();
-  const int tile = detail::kWeightsTileRows;
-  int updates = 0;
-  for (const Pose& pose : random_poses(9, 8)) {
-    const TwinPose twin(v, pose);
-    const detail::PoseFrame& f = twin.f;
-    const detail::PoseBits &a = twin.a, &b = twin.b;
-    const std::vector<std::uint32_t> &bits_a = twin.bits_a, &bits_b = twin.bits_b;
-    detail::PoseSums sa, sb;
-    detail::clear_sums(sa);
-    detail::clear_sums(sb);
-    for (int e0 = 0; e0 < v.n; e0 += tile) {
-      const int e1 = std::min(v.n, e0 + tile);
-      detail::weights_over<true>(v, f, a, sa, e0, e1, nullptr);
-      detail::weights_over<true, detail::kStiffnessSums>(v, f, b, sb, e0, e1, nullptr);
-      detail::weights_over<true, detail::kCheckSums>(v, f, b, sb, e0, e1, nullptr);
-    }
-    detail::activate_candidates(v, a);
-    detail::activate_candidates(v, b);
-    ASSERT_EQ(bits_a, bits_b);
-    expect_same_sums(sa, sb);
-    // One pass's update both ways (after the same solve and scan).
-    detail::PoseLoop la, lb;
-    detail::loop_begin(v, f, sa, true, la);
-    detail::loop_begin(v, f, sb, true, lb);
-    if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) continue;
-    decide_pass(v, a, sa, la);
-    decide_pass(v, b, sb, lb);
-    if (!detail::loop_update_begin(v, a, sa, la) || !detail::loop_update_begin(v, b, sb, lb)) continue;
-    for (int e0 = 0; e0 < v.n; e0 += tile) {
-      const int e1 = std::min(v.n, e0 + tile);
-      detail::loop_update_rows(v, f, a, sa, la.rebuild, e0, e1, nullptr);
-      detail::loop_update_rows<detail::kStiffnessSums>(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
-      detail::loop_update_rows<detail::kCheckSums>(v, f, b, sb, lb.rebuild, e0, e1, nullptr);
-    }
-    ASSERT_EQ(bits_a, bits_b);
-    expect_same_sums(sa, sb);
-    ++updates;
-  }
-  EXPECT_GT(updates, 4);
-}
-
-// The GPU variant that keeps a group's sums across the tiles (detail::GroupWalk) must give the
-// sums of one walk over the whole table - pose_weights and loop_update.
+// The GPU's lockstep kernels keep a group's sums across the tiles (detail::GroupWalk): that
+// must give the sums of one walk over the whole table - pose_weights and loop_update.
 TEST(PoseScan, AWalkAcrossTilesGivesTheWholeTableSums) {
   const Socket s = socket(24);
   for (double offset : {0.0, 0.5}) {  // the cut through the table: a tile straddles the groups
@@ -333,64 +285,6 @@ TEST(PoseScan, AWalkAcrossTilesGivesTheWholeTableSums) {
     }
     EXPECT_GT(updates, 4);
   }
-}
-
-// The cuSPARSE path's update (kernels/sparse_update.cu: the moved rows as entries of dW, their
-// moments added alongside, then dW . table added to the stiffness sums) must give loop_update's
-// sums, moving and rebuilding (a load that lifts the pelvis off most of the head: the first
-// pass drops most springs), with the cut through a tile or between the groups.
-TEST(PoseScan, TheSparseProductOfTheMovedRowsGivesTheUpdatedSums) {
-  const Socket s = socket(24);
-  int moves = 0, rebuilds = 0;
-  for (int trial = 0; trial < 3; ++trial) {
-    const double offset = trial == 1 ? 0.5 : 0.0;
-    Cut cut;
-    cut.shape = offset > 0 ? CutShape::plane : CutShape::sphere;
-    cut.center_mm = Eigen::Vector3d(0.6, -0.4, offset);
-    const Fragment fragment = cut_fragment(s.model, nullptr, cut);
-    Config config;
-    if (trial == 2) {
-      config.load.preset = LoadPreset::custom;
-      config.load.multiple_of_body_weight = 3.0;
-      config.load.direction = Eigen::Vector3d(0.0, 0.0, 1.0);
-    }
-    const MechanicsParams params = mechanics_params(config, s.model);
-    const SweepTables tables = build_sweep_tables(s.model, fragment, params, JointSurfaceConfig{});
-    const detail::PoseTablesView v = tables.view();
-    for (const Pose& pose : random_poses(17, 6)) {
-      const TwinPose twin(v, pose);
-      const detail::PoseFrame& f = twin.f;
-      const detail::PoseBits &a = twin.a, &b = twin.b;
-      detail::PoseSums sa, sb;
-      detail::pose_weights(v, f, a, true, sa, nullptr);
-      detail::pose_weights(v, f, b, true, sb, nullptr);
-      detail::PoseLoop la, lb;
-      detail::loop_begin(v, f, sa, true, la);
-      detail::loop_begin(v, f, sb, true, lb);
-      for (int pass = 0; pass < 3; ++pass) {
-        if (!detail::loop_solve(v, f, sa, la) || !detail::loop_solve(v, f, sb, lb)) break;
-        decide_pass(v, a, sa, la);
-        decide_pass(v, b, sb, lb);
-        const bool go = detail::loop_update_begin(v, a, sa, la);
-        ASSERT_EQ(go, detail::loop_update_begin(v, b, sb, lb));
-        if (!go) break;
-        detail::loop_update_rows(v, f, a, sa, la.rebuild, 0, v.n, nullptr);  // as loop_update
-        std::vector<std::pair<int, double>> dw;  // this pose's row of dW
-        detail::sparse_update_rows(v, f, b, lb.rebuild, sb, [&](int e, double value) { dw.emplace_back(e, value); });
-        for (std::size_t k = 1; k < dw.size(); ++k) ASSERT_LT(dw[k - 1].first, dw[k].first);  // CSR order
-        for (int j = 0; j < detail::kSparseTableColumns; ++j) {
-          double product = 0.0;
-          for (const auto& [e, value] : dw) product += value * detail::sparse_table_entry(v, e, j);
-          detail::sums_column(sb, j) += product;
-        }
-        ASSERT_EQ(twin.bits_a, twin.bits_b);
-        expect_same_sums(sa, sb);
-        (la.rebuild ? rebuilds : moves) += 1;
-      }
-    }
-  }
-  EXPECT_GT(moves, 4);
-  EXPECT_GT(rebuilds, 0);
 }
 
 TEST(PoseScan, FallsBackToTheExactDecisionWhenStrainsLieWithinTheTolerance) {

@@ -42,27 +42,19 @@ COXA_HD void clear_group(GroupSums& g) {
   g.hash = 0;
 }
 
-// Which sums a walk over rows adds: all of them, or (two walks over the same rows, so that a
-// GPU thread holds 21 accumulators at a time instead of 42) first the stiffness with the
-// moments, set membership and candidate bits, then the check springs' stiffness. Every sum sees
-// the same additions in the same order either way (equal but for where a compiler fuses a
-// multiply-add differently).
-enum SumsPart : int { kAllSums = 0, kStiffnessSums = 1, kCheckSums = 2 };
-
 // Adds (sign = +1) or removes (-1) row e with spring weight w: sign * w * (Khat_e, Kcheck_e)
-// when kAssemble, and the area moments and set membership (those parts that kPart names).
-template <bool kAssemble, int kPart = kAllSums>
+// when kAssemble, and the area moments and set membership.
+template <bool kAssemble>
 COXA_HD void add_row(const PoseTablesView& v, int e, double w, double sign, GroupSums& g) {
   if (kAssemble) {
     const double sw = sign * w;
     const double* kh = v.k_hat + e * v.k_row_stride;
     const double* kc = v.k_check + e * v.k_row_stride;
     for (int i = 0; i < 21; ++i) {
-      if (kPart != kCheckSums) g.k[i] += sw * kh[i];
-      if (kPart != kStiffnessSums) g.c[i] += sw * kc[i];
+      g.k[i] += sw * kh[i];
+      g.c[i] += sw * kc[i];
     }
   }
-  if (kPart == kCheckSums) return;
   const double a = sign * v.area_mm2[e];
   g.area += a;
   g.f0 += a * v.cx[e];
@@ -73,14 +65,12 @@ COXA_HD void add_row(const PoseTablesView& v, int e, double w, double sign, Grou
   g.hash ^= v.set_key[e];
 }
 
-template <int kPart = kAllSums>
 COXA_HD void flush_group(const GroupSums& g, bool assembled, double* k, double* c, double* first, PoseSums& s) {
   if (assembled)
     for (int i = 0; i < 21; ++i) {
-      if (kPart != kCheckSums) k[i] += g.k[i];
-      if (kPart != kStiffnessSums) c[i] += g.c[i];
+      k[i] += g.k[i];
+      c[i] += g.c[i];
     }
-  if (kPart == kCheckSums) return;
   s.area += g.area;
   first[0] += g.f0;
   first[1] += g.f1;
@@ -113,46 +103,46 @@ COXA_HD void rotated_sum(const double* move, const double* fix, const double* r,
 // Weights of triangles [e0, e1) of one group (all moving or all fixed; hc = the head centre
 // in that group's frame). Accumulates into local copies (so the compiler need not assume the
 // sums alias the tables) and ORs the candidate bits into their words.
-template <bool kAssemble, int kPart = kAllSums>
+template <bool kAssemble>
 COXA_HD void weights_rows(const PoseTablesView& v, const double* hc, int e0, int e1, GroupSums& g,
                           std::uint32_t* candidate, long long stride, double* w_out) {
   std::uint32_t word = 0;
   for (int e = e0; e < e1; ++e) {
     const double w = weight_from(v, hc, e);
-    if (kPart != kCheckSums && w_out) w_out[e] = w;
+    if (w_out) w_out[e] = w;
     if (w > 0.0) {
       word |= 1u << (e & 31);
-      add_row<kAssemble, kPart>(v, e, w, 1.0, g);
+      add_row<kAssemble>(v, e, w, 1.0, g);
     }
     if ((e & 31) == 31 || e + 1 == e1) {
-      if (kPart != kCheckSums) candidate[(e >> 5) * stride] |= word;
+      candidate[(e >> 5) * stride] |= word;
       word = 0;
     }
   }
 }
-template <bool kAssemble, int kPart = kAllSums>
+template <bool kAssemble>
 COXA_HD void group_weights(const PoseTablesView& v, const double* hc, int e0, int e1,
                            double* k, double* c, double* first, PoseSums& s,
                            std::uint32_t* candidate, long long stride, double* w_out) {
   GroupSums g;
   clear_group(g);
-  weights_rows<kAssemble, kPart>(v, hc, e0, e1, g, candidate, stride, w_out);
-  flush_group<kPart>(g, kAssemble, k, c, first, s);
+  weights_rows<kAssemble>(v, hc, e0, e1, g, candidate, stride, w_out);
+  flush_group(g, kAssemble, k, c, first, s);
 }
 
 // Weights (and, with kAssemble, the stiffness sums) of rows [e0, e1), each group against the
 // head centre in its own frame. A GPU block calls it once per shared-memory tile with a view
 // that points into the tile; pose_weights calls it once for the whole table.
-template <bool kAssemble, int kPart = kAllSums>
+template <bool kAssemble>
 COXA_HD void weights_over(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits,
                           PoseSums& s, int e0, int e1, double* w_out) {
   const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
   if (e0 < m_end)
-    group_weights<kAssemble, kPart>(v, f.head_moving, e0, m_end, s.k_move, s.c_move, s.first_move, s,
+    group_weights<kAssemble>(v, f.head_moving, e0, m_end, s.k_move, s.c_move, s.first_move, s,
                                     bits.candidate, bits.stride, w_out);
   const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
   if (f_begin < e1)
-    group_weights<kAssemble, kPart>(v, f.head_fixed, f_begin, e1, s.k_fix, s.c_fix, s.first_fix, s,
+    group_weights<kAssemble>(v, f.head_fixed, f_begin, e1, s.k_fix, s.c_fix, s.first_fix, s,
                                     bits.candidate, bits.stride, w_out);
 }
 
@@ -203,8 +193,7 @@ COXA_HD void pose_sums_of_weights(const PoseTablesView& v, const PoseBits& bits,
 // The rows of [e0, e1) of one group (moving or fixed; (hx, hy, hz) its head centre) whose sums a
 // pass moves from the current set to the next: fn(e, w_e, sign) for each, in row order - sign
 // +1 for a spring that joins, -1 for one that leaves; with `rebuild`, +1 for every spring of the
-// next set. update_rows adds them to a walk's sums; the cuSPARSE path (kernels/sparse_update.cu)
-// writes them as the entries of its sparse matrix dW instead.
+// next set. update_rows adds them to a walk's sums.
 template <class Fn>
 COXA_HD void for_each_moved_row(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
                                 bool rebuild, int e0, int e1, const double* w, Fn&& fn) {
@@ -225,60 +214,18 @@ COXA_HD void for_each_moved_row(const PoseTablesView& v, double hx, double hy, d
 // Moves the sums of rows [e0, e1) of one group from the current set to the next (the seed's
 // subtract-K_e update), or with `rebuild` adds the next set's rows to cleared sums; densely
 // over each word in row order so that a GPU warp's table reads are broadcasts.
-template <int kPart = kAllSums>
 COXA_HD void update_rows(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
                          bool rebuild, int e0, int e1, GroupSums& g, const double* w) {
   for_each_moved_row(v, hx, hy, hz, bits, rebuild, e0, e1, w,
-                     [&](int e, double we, double sign) { add_row<true, kPart>(v, e, we, sign, g); });
+                     [&](int e, double we, double sign) { add_row<true>(v, e, we, sign, g); });
 }
-template <int kPart = kAllSums>
 COXA_HD void group_update(const PoseTablesView& v, double hx, double hy, double hz, const PoseBits& bits,
                           bool rebuild, int e0, int e1, double* k, double* c, double* first, PoseSums& s,
                           const double* w) {
   GroupSums g;
   clear_group(g);
-  update_rows<kPart>(v, hx, hy, hz, bits, rebuild, e0, e1, g, w);
-  flush_group<kPart>(g, true, k, c, first, s);
-}
-
-// The sparse form of a pass's move of the sums (the cuSPARSE path, kernels/sparse_update.cu):
-// the area moments, count and hash of the moved rows are added to s here and the active words
-// set to the next ones, while each moved row's entry of dW (sign x w_e) goes to entry(e, value)
-// in row order; the stiffness sums then receive dW . table, where table row e, column j is
-// sparse_table_entry(v, e, j) and column j of the sums is sums_column(s, j). Each group is
-// flushed once, as pose_weights and the walk across tiles do.
-template <class Entry>
-COXA_HD void sparse_update_rows(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, bool rebuild,
-                                PoseSums& s, Entry&& entry) {
-  GroupSums g;
-  const auto row = [&](int e, double w, double sign) {
-    add_row<false>(v, e, w, sign, g);  // moments, count, hash: not weighted by w
-    entry(e, sign * w);
-  };
-  clear_group(g);
-  for_each_moved_row(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, 0, v.n_moving, nullptr,
-                     row);
-  flush_group(g, false, s.k_move, s.c_move, s.first_move, s);
-  clear_group(g);
-  for_each_moved_row(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, v.n_moving, v.n, nullptr,
-                     row);
-  flush_group(g, false, s.k_fix, s.c_fix, s.first_fix, s);
-  for (int wi = 0; wi < bit_words(v.n); ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
-}
-
-// The sparse update's table: 84 columns, the stiffness sums of PoseSums in order (k_move, k_fix,
-// c_move, c_fix: 21 each); row e holds its Khat (or Kcheck) entries in the parts of its group
-// (moving or fixed) and zeros in the other group's.
-inline constexpr int kSparseTableColumns = 84;
-COXA_HD double sparse_table_entry(const PoseTablesView& v, int e, int j) {
-  const int part = j / 21, entry = j % 21;
-  const bool moving_part = part % 2 == 0, moving_row = e < v.n_moving;
-  const double* src = part < 2 ? v.k_hat : v.k_check;
-  return moving_part == moving_row ? src[static_cast<long long>(e) * v.k_row_stride + entry] : 0.0;
-}
-COXA_HD double& sums_column(PoseSums& s, int j) {
-  double* parts[4] = {s.k_move, s.k_fix, s.c_move, s.c_fix};
-  return parts[j / 21][j % 21];
+  update_rows(v, hx, hy, hz, bits, rebuild, e0, e1, g, w);
+  flush_group(g, true, k, c, first, s);
 }
 
 // Whether a pass's update has anything to do in rows [e0, e1) (e0 a multiple of 32): a row whose
@@ -294,21 +241,18 @@ COXA_HD bool rows_to_move(const PoseBits& bits, bool rebuild, int e0, int e1) {
 }
 
 // The sums moved to the next set over rows [e0, e1) (e0 a multiple of 32), then the active
-// words of those rows set to the next ones. A GPU block calls it once per shared-memory tile
-// (with kStiffnessSums then kCheckSums for the two-walk variant: the second sets the words).
-template <int kPart = kAllSums>
+// words of those rows set to the next ones. A GPU block calls it once per shared-memory tile.
 COXA_HD void loop_update_rows(const PoseTablesView& v, const PoseFrame& f, const PoseBits& bits, PoseSums& s,
                               bool rebuild, int e0, int e1, const double* w) {
   const int m_end = e1 < v.n_moving ? e1 : v.n_moving;
   if (e0 < m_end)
-    group_update<kPart>(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, m_end, s.k_move,
+    group_update(v, f.head_moving[0], f.head_moving[1], f.head_moving[2], bits, rebuild, e0, m_end, s.k_move,
                  s.c_move, s.first_move, s, w);
   const int f_begin = e0 > v.n_moving ? e0 : v.n_moving;
   if (f_begin < e1)
-    group_update<kPart>(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
+    group_update(v, f.head_fixed[0], f.head_fixed[1], f.head_fixed[2], bits, rebuild, f_begin, e1, s.k_fix,
                  s.c_fix, s.first_fix, s, w);
-  if (kPart != kStiffnessSums)  // (after the stiffness half, the check half follows over the same rows)
-    for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
+  for (int wi = e0 / 32; wi * 32 < e1; ++wi) bits.active[wi * bits.stride] = bits.next[wi * bits.stride];
 }
 
 // A walk over the table in row order, tile by tile, that keeps one group's local sums across

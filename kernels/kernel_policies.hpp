@@ -1,0 +1,57 @@
+// The kernel policies of the CUDA sweep, after CUB's tuning policies: each kernel is a named set
+// of knobs, and this table is the one list of them (the backend, the tests, the benchmark and
+// the docs read it). The rule for the table: one reference (the simplest kernel, one thread per
+// pose reading the tables from L2, what the others are checked against), the measured winner
+// as the default, and at most one experimental policy under evaluation. A policy that loses is
+// deleted here and in the code; what was tried, what won, on which card and commit, stays in
+// bench/RESULTS.md ("Kernel policies").
+// Plain C++ (no CUDA header): the host glue includes it too.
+#pragma once
+#include <cstddef>
+#include <string_view>
+
+namespace coxa::cuda {
+
+enum class PolicyRole { reference, chosen, experimental };
+
+struct KernelPolicy {
+  const char* name;            // COXA_CUDA_KERNEL_POLICY picks a policy by this name
+  PolicyRole role;
+  int history_id;              // its variant number in bench/RESULTS.md's records
+  // false: one thread per pose through detail::pose_iterate, the tables read from L2;
+  // true: the block's poses in lockstep, every pass over shared-memory tiles, each pass decided
+  // in one scan (detail::loop_scan), the sums moved over tiles and kept across them per group.
+  bool lockstep;
+  int min_blocks_per_sm;       // __launch_bounds__ occupancy at 128 threads a block (4: 128
+                               // registers a thread; 3: 168): occupancy against spills
+  bool tensor_core_weights;    // the weights pass's stiffness sums from the FP64 tensor cores
+                               // (pose_mma.cuh; they agree with the CPU's to rounding)
+};
+
+inline constexpr int kThreadsPerBlock = 128;
+
+inline constexpr KernelPolicy kKernelPolicies[] = {
+    {"per_thread", PolicyRole::reference, 4, false, 4, false},
+    {"lockstep", PolicyRole::chosen, 12, true, 4, false},
+    {"lockstep_tensor_core", PolicyRole::experimental, 15, true, 3, true},
+};
+inline constexpr int kPolicyCount = static_cast<int>(sizeof(kKernelPolicies) / sizeof(kKernelPolicies[0]));
+
+// Index of the chosen (default) policy, and of a policy by name (-1 if none has it).
+constexpr int chosen_policy() {
+  for (int i = 0; i < kPolicyCount; ++i)
+    if (kKernelPolicies[i].role == PolicyRole::chosen) return i;
+  return -1;
+}
+constexpr int policy_index(std::string_view name) {
+  for (int i = 0; i < kPolicyCount; ++i)
+    if (name == kKernelPolicies[i].name) return i;
+  return -1;
+}
+static_assert(chosen_policy() >= 0, "one policy must be the chosen default");
+
+inline const char* role_name(PolicyRole r) {
+  return r == PolicyRole::reference ? "reference" : r == PolicyRole::chosen ? "chosen" : "experimental";
+}
+
+}  // namespace coxa::cuda
