@@ -105,16 +105,38 @@ struct Config {
   SolverConfig solver;
 };
 
-// Loads `file` (if given) over the defaults, then applies each "section.key=value" override
-// (value in TOML syntax: 0.4, "normal", [0, 0, -1]; a bare word is taken as a string).
-// Throws ConfigError naming the key, the value and what was expected for: unreadable file,
-// TOML syntax error, unknown section or key, wrong type, NaN/inf, out-of-range value,
-// schema other than 1.
+// One "section.key=value" override (value in TOML syntax: 0.4, "normal", [0, 0, -1]; a bare
+// word is taken as a string) and how the user wrote it, which every error about it names:
+// "--set section.key=value", or a command-line shorthand such as "--anterior -10:40:5".
+struct ConfigOverride {
+  std::string assignment;
+  std::string origin;
+};
+// The override of `--set assignment`.
+ConfigOverride set_override(const std::string& assignment);
+
+// Loads `file` (if given) over the defaults, then applies each override in order, then
+// validates the merged result once. Throws ConfigError naming the key, the value and what was
+// expected for: unreadable file, TOML syntax error, unknown section or key, wrong type,
+// NaN/inf, out-of-range value, schema other than 1.
+Config load_config_with_origins(const std::optional<std::filesystem::path>& file,
+                                const std::vector<ConfigOverride>& overrides);
+// The same, each override given as `--set` text (set_override).
 Config load_config(const std::optional<std::filesystem::path>& file,
                    const std::vector<std::string>& overrides);
 
-// Checks every range; throws ConfigError on the first violation.
+// `v` as a TOML float that parses back to exactly `v` ("15.0", "-0.0", "1e-07", "nan"), for
+// building an override's value from a number.
+std::string toml_float(double v);
+
+// Checks every range; throws ConfigError on the first violation. config_validate.cpp is the
+// one home of every range rule and its message.
 void validate(const Config& config);
+// The same rules for one section, for parameters built in code from it (the mechanics checks
+// hand-made MechanicsParams with these, so each key has one rule and one message).
+void validate(const MaterialConfig& material);
+void validate(const LoadConfig& load);
+void validate(const SolverConfig& solver);
 
 // The resolved config as a TOML document (all keys, defaults included); round-trips through
 // load_config.

@@ -29,21 +29,31 @@ std::string to_string(SolveStatus s);
 // "0:ok,1:no_contact,..." — the attribute stored beside every status dataset.
 std::string solve_status_names();
 
-// The resolved mechanical parameters of one analysis.
+// The resolved mechanical parameters of one analysis, as mechanics_params() builds them from a
+// validated Config. The defaults are read from Config's own (config.hpp is their one home), so
+// a default MechanicsParams is the default config's, with no load.
 struct MechanicsParams {
-  double youngs_modulus_mpa = 15.0;
-  double poisson_ratio = 0.45;
-  std::optional<double> constant_thickness_mm;  // empty: the model's per-triangle thickness
-  double min_thickness_mm = 0.5;                // measured thickness is raised to at least this
-  SpringModel springs = SpringModel::kawai;
-  PelvisDofs dofs = PelvisDofs::all;
+  double youngs_modulus_mpa = MaterialConfig{}.youngs_modulus_mpa;
+  double poisson_ratio = MaterialConfig{}.poisson_ratio;
+  // Empty: the model's per-triangle thickness.
+  std::optional<double> constant_thickness_mm = MaterialConfig{}.thickness_mm;
+  // Measured thickness is raised to at least this.
+  double min_thickness_mm = MaterialConfig{}.min_thickness_mm;
+  SpringModel springs = SpringsConfig{}.model;
+  PelvisDofs dofs = DofsConfig{}.pelvis;
   Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
   Eigen::Vector3d force_point_mm{0, 0, 0};  // its point of application, hip frame
-  int max_iterations = 100;
-  PruneUpdate update = PruneUpdate::reassemble;
-  double zero_mode_ratio = 1e-6;
-  double contact_tolerance = 1e-4;  // relative to max |delta_n|, see SolverConfig
+  int max_iterations = SolverConfig{}.max_iterations;
+  PruneUpdate update = SolverConfig{}.update;
+  double zero_mode_ratio = SolverConfig{}.zero_mode_ratio;
+  double contact_tolerance = SolverConfig{}.contact_tolerance;  // relative to max |delta_n|
 };
+
+// Checks params by the config's rules for the keys they came from (validate() of
+// config.hpp: the same rule and message as in a config file), and that the load is finite.
+// mechanics_params() of a validated config always passes; this is for params set in code.
+// Throws ConfigError.
+void validate(const MechanicsParams& params);
 
 // The load of physics.md section 4 resolved to a vector: preset or custom, body weight.
 struct ResolvedLoad {
@@ -85,7 +95,7 @@ struct ContactResult {
 };
 
 // Solves one pose. Never throws for a physically bad pose: the status says what happened.
-// Throws ConfigError for invalid parameters (nu >= 0.5, E <= 0, thickness <= 0, NaN).
+// Throws ConfigError for invalid parameters (validate(params) above).
 ContactResult solve_contact(const JointModel& model, const MechanicsParams& params);
 
 }  // namespace coxa

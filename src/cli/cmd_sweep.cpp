@@ -26,13 +26,16 @@ struct SweepOptions {
   std::size_t chunk = 1024;
 };
 
-GridRange parse_grid(const std::string& text, const char* option) {
+// `--anterior A:B:S` is shorthand for `--set sweep.anterior_deg=[A, B, S]`: it becomes that
+// override (after every --set), so the config's rule checks it and its errors name the option.
+ConfigOverride grid_override(const std::string& key, const std::string& text, const char* option) {
   double a = 0, b = 0, s = 0;
   char tail = 0;
   if (std::sscanf(text.c_str(), "%lf:%lf:%lf%c", &a, &b, &s, &tail) != 3)
     throw ConfigError(
         fmt::format("{} '{}': expected START:STOP:STEP in degrees, e.g. -10:30:5", option, text));
-  return GridRange{a, b, s};
+  return {fmt::format("{}=[{}, {}, {}]", key, toml_float(a), toml_float(b), toml_float(s)),
+          fmt::format("{} {}", option, text)};
 }
 
 JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
@@ -46,9 +49,12 @@ JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
 
 int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
   SweepCaseRequest rq;
-  rq.config = resolve_config(g);
-  if (!o.anterior.empty()) rq.config.sweep.anterior_deg = parse_grid(o.anterior, "--anterior");
-  if (!o.lateral.empty()) rq.config.sweep.lateral_deg = parse_grid(o.lateral, "--lateral");
+  std::vector<ConfigOverride> shorthands;
+  if (!o.anterior.empty())
+    shorthands.push_back(grid_override("sweep.anterior_deg", o.anterior, "--anterior"));
+  if (!o.lateral.empty())
+    shorthands.push_back(grid_override("sweep.lateral_deg", o.lateral, "--lateral"));
+  rq.config = resolve_config(g, shorthands);
   if (o.chunk == 0) throw ConfigError("--chunk 0: expected at least 1 pose per chunk");
   rq.model_path = o.model;
   rq.out_path = o.out;
@@ -124,9 +130,11 @@ void register_sweep(CLI::App& app, GlobalOptions& global, std::function<int()>& 
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--anterior", o->anterior,
-                  "Anterior rotations START:STOP:STEP deg (default: config sweep.anterior_deg)");
+                  "Anterior rotations START:STOP:STEP deg: shorthand for "
+                  "--set sweep.anterior_deg=[START, STOP, STEP]");
   cmd->add_option("--lateral", o->lateral,
-                  "Lateral rotations START:STOP:STEP deg (default: config sweep.lateral_deg)");
+                  "Lateral rotations START:STOP:STEP deg: shorthand for "
+                  "--set sweep.lateral_deg=[START, STOP, STEP]");
   cmd->add_option("--out", o->out, "Output sweep file (.h5)")->required();
   cmd->add_option("--backend", o->backend, "Compute backend: auto, cpu or cuda")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));

@@ -26,10 +26,13 @@ void setup_logging(const GlobalOptions& o) {
   spdlog::set_default_logger(logger);
 }
 
-Config resolve_config(const GlobalOptions& o) {
+Config resolve_config(const GlobalOptions& o, const std::vector<ConfigOverride>& shorthands) {
   std::optional<std::filesystem::path> file;
   if (!o.config_file.empty()) file = o.config_file;
-  return load_config(file, o.overrides);
+  std::vector<ConfigOverride> overrides;
+  for (const std::string& text : o.overrides) overrides.push_back(set_override(text));
+  overrides.insert(overrides.end(), shorthands.begin(), shorthands.end());
+  return load_config_with_origins(file, overrides);
 }
 
 void print_json(const GlobalOptions& o, const std::string& json) {

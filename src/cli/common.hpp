@@ -24,7 +24,12 @@ void add_global_options(CLI::App& app, GlobalOptions& options);
 // Logging to stderr: info by default, warnings only with --quiet or --json.
 void setup_logging(const GlobalOptions& options);
 
-Config resolve_config(const GlobalOptions& options);
+// --config, then every --set, then each of `shorthands`: the overrides of a command's own
+// options that stand for a config key (e.g. --anterior for sweep.anterior_deg), so they are
+// parsed and range-checked by the same rules, with the same messages, as a --set of that key,
+// and beat a --set of it.
+Config resolve_config(const GlobalOptions& options,
+                      const std::vector<ConfigOverride>& shorthands = {});
 
 // Prints the --json summary (stdout) or nothing.
 void print_json(const GlobalOptions& options, const std::string& json);

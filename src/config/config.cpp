@@ -1,5 +1,6 @@
-// load_config: defaults, then the file, then each --set override, then one validation pass
-// over the merged result (so an override may fix a value the file got wrong).
+// load_config: defaults, then the file, then each override (--set or a command-line shorthand
+// for a key), then one validation pass over the merged result (so an override may fix a value
+// the file got wrong).
 #include "coxa/config.hpp"
 
 #include <fmt/format.h>
@@ -106,21 +107,33 @@ toml::table parse_override(const std::string& text, const std::string& origin) {
 
 }  // namespace
 
-Config load_config(const std::optional<std::filesystem::path>& file,
-                   const std::vector<std::string>& overrides) {
+Config load_config_with_origins(const std::optional<std::filesystem::path>& file,
+                                const std::vector<ConfigOverride>& overrides) {
   Config config;
   Origins origins;
   if (file) {
     const toml::table doc = parse_file(*file);
     config_detail::apply_document(doc, Source{file->string(), true}, config, origins);
   }
-  for (const std::string& text : overrides) {
-    const std::string origin = "--set " + text;
-    const toml::table doc = parse_override(text, origin);
-    config_detail::apply_document(doc, Source{origin, false}, config, origins);
+  for (const ConfigOverride& o : overrides) {
+    const toml::table doc = parse_override(o.assignment, o.origin);
+    config_detail::apply_document(doc, Source{o.origin, false}, config, origins);
   }
   config_detail::validate_with_origins(config, &origins);
   return config;
 }
+
+Config load_config(const std::optional<std::filesystem::path>& file,
+                   const std::vector<std::string>& overrides) {
+  std::vector<ConfigOverride> with_origins;
+  for (const std::string& text : overrides) with_origins.push_back(set_override(text));
+  return load_config_with_origins(file, with_origins);
+}
+
+ConfigOverride set_override(const std::string& assignment) {
+  return {assignment, "--set " + assignment};
+}
+
+std::string toml_float(double v) { return config_detail::format_double(v); }
 
 }  // namespace coxa

@@ -11,12 +11,13 @@ namespace coxa::config_detail {
 
 // Where each key got its value, so a range error found after everything is merged can still
 // say which file line or which --set override to fix. Key: "section.key"; value: "cfg.toml:12"
-// or "--set section.key=value". Keys left at their defaults are absent.
+// or the override's origin ("--set section.key=value", "--anterior -10:40:5"). Keys left at
+// their defaults are absent.
 using Origins = std::map<std::string, std::string>;
 
 // Where a TOML document came from: a file (errors then name its lines) or one override.
 struct Source {
-  std::string name;  // the file path as given, or "--set section.key=value"
+  std::string name;  // the file path as given, or the override's origin
   bool is_file = false;
 };
 

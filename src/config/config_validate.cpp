@@ -154,6 +154,12 @@ void check_sweep(const Checker& check, const SweepConfig& s) {
   check.range("sweep.zone_margin_pct", s.zone_margin_pct, excl(0), incl(100));
 }
 
+void check_solver(const Checker& check, const SolverConfig& s) {
+  check.range("solver.max_iterations", s.max_iterations, incl(1), incl(100000));
+  check.range("solver.zero_mode_ratio", s.zero_mode_ratio, excl(0), excl(1));
+  check.range("solver.contact_tolerance", s.contact_tolerance, incl(0), incl(0.1));
+}
+
 }  // namespace
 
 namespace config_detail {
@@ -175,13 +181,14 @@ void validate_with_origins(const Config& c, const Origins* origins) {
               incl(90));
   check_osteotomy(check, c.osteotomy);
   check_sweep(check, c.sweep);
-  check.range("solver.max_iterations", c.solver.max_iterations, incl(1), incl(100000));
-  check.range("solver.zero_mode_ratio", c.solver.zero_mode_ratio, excl(0), excl(1));
-  check.range("solver.contact_tolerance", c.solver.contact_tolerance, incl(0), incl(0.1));
+  check_solver(check, c.solver);
 }
 
 }  // namespace config_detail
 
 void validate(const Config& config) { config_detail::validate_with_origins(config, nullptr); }
+void validate(const MaterialConfig& material) { check_material(Checker(nullptr), material); }
+void validate(const LoadConfig& load) { check_load(Checker(nullptr), load); }
+void validate(const SolverConfig& solver) { check_solver(Checker(nullptr), solver); }
 
 }  // namespace coxa

@@ -176,7 +176,7 @@ void fill_outputs(const JointModel& model, const ElementTable& t, const Mechanic
 }  // namespace
 
 ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
-  mechanics::check_params(p);
+  validate(p);  // config's rules (contact_solver.hpp)
   const JointSurface& s = model.surface;
   const std::size_t m = s.size();
   ContactResult r;

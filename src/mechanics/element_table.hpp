@@ -19,9 +19,10 @@ struct ElementTable {
                                                  // zero-stiffness check (see stiffness_check)
 };
 
-// Throws ConfigError for invalid parameters (E <= 0, nu outside [0, 0.5), thickness <= 0).
-void check_params(const MechanicsParams& params);
-
 ElementTable build_element_table(const JointModel& model, const MechanicsParams& params);
+// The same about another reference point than model.pelvis_reference_mm (the sweep's tables
+// are about the rotation centre), so no copy of the model is needed to carry it.
+ElementTable build_element_table(const JointModel& model, const MechanicsParams& params,
+                                 const Eigen::Vector3d& reference_mm);
 
 }  // namespace coxa::mechanics

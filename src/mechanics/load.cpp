@@ -8,8 +8,6 @@
 // the lateral rim, which contradicts the superomedial contact seen in vivo, so the `seed`
 // preset uses lateral 0.44 (the force on the head from the acetabulum points medially; the
 // seed printed that sign). `seed-as-printed` keeps the medial sign for comparison.
-#include <fmt/format.h>
-
 #include "coxa/contact_solver.hpp"
 #include "coxa/error.hpp"
 #include "coxa/units.hpp"
@@ -43,17 +41,10 @@ ResolvedLoad resolve_load(const LoadConfig& load, const JointModel& model) {
   Preset p = preset_values(load.preset);
   if (load.multiple_of_body_weight) p.multiple_of_body_weight = *load.multiple_of_body_weight;
   if (load.direction) p.direction = *load.direction;
-  if (load.preset == LoadPreset::custom && (!load.multiple_of_body_weight || !load.direction))
-    throw ConfigError(
-        "load.preset = \"custom\" needs load.multiple_of_body_weight and load.direction");
-  const double norm = p.direction.norm();
-  if (!(norm > 0.0) || !p.direction.allFinite())
-    throw ConfigError(fmt::format("load.direction = [{}, {}, {}] has no direction; expected a "
-                                  "finite, non-zero vector",
-                                  p.direction.x(), p.direction.y(), p.direction.z()));
-  if (!(load.body_mass_kg > 0.0))
-    throw ConfigError(fmt::format("load.body_mass_kg = {}; expected > 0", load.body_mass_kg));
-  out.direction = p.direction / norm;
+  // Config's rule for [load] (a validated config passes): custom needs its multiple and
+  // direction, the direction is finite and non-zero, the body mass in range.
+  validate(load);
+  out.direction = p.direction / p.direction.norm();
   out.magnitude_n = p.multiple_of_body_weight * load.body_mass_kg * standard_gravity_m_s2;
   out.force_n = out.magnitude_n * out.direction;
   if (load.point_mm) {
@@ -64,6 +55,25 @@ ResolvedLoad resolve_load(const LoadConfig& load, const JointModel& model) {
     out.point_description = "head_center";
   }
   return out;
+}
+
+void validate(const MechanicsParams& p) {
+  // The keys each field came from, checked by config's own rules (one rule, one message).
+  MaterialConfig material;
+  material.youngs_modulus_mpa = p.youngs_modulus_mpa;
+  material.poisson_ratio = p.poisson_ratio;
+  material.thickness_mm = p.constant_thickness_mm;
+  material.min_thickness_mm = p.min_thickness_mm;
+  validate(material);
+  SolverConfig solver;
+  solver.max_iterations = p.max_iterations;
+  solver.update = p.update;
+  solver.zero_mode_ratio = p.zero_mode_ratio;
+  solver.contact_tolerance = p.contact_tolerance;
+  validate(solver);
+  // No key holds the resolved vector; a validated [load] always gives a finite one.
+  if (!p.force_n.allFinite() || !p.force_point_mm.allFinite())
+    throw ConfigError("the load vector or its point of application is not finite");
 }
 
 MechanicsParams mechanics_params(const Config& config, const JointModel& model) {

@@ -47,7 +47,7 @@ detail::PoseTablesView SweepTables::view() const {
 
 SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment,
                                const MechanicsParams& params, const JointSurfaceConfig& config) {
-  mechanics::check_params(params);
+  validate(params);  // config's rules (contact_solver.hpp)
   const JointSurface& s = model.surface;
   const std::size_t n = s.size();
   SweepTables t;
@@ -57,11 +57,9 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
                           ? detail::shear_modulus_mpa(params.youngs_modulus_mpa, params.poisson_ratio)
                           : 0.0;
   // Element matrices and circumcentres as in the direct path's element table, about o.
-  JointModel about_o = model;
-  about_o.pelvis_reference_mm = o;
   MechanicsParams unit = params;
   unit.constant_thickness_mm = 1.0;
-  const mechanics::ElementTable et = mechanics::build_element_table(about_o, unit);
+  const mechanics::ElementTable et = mechanics::build_element_table(model, unit, o);
 
   // Moving rows first, each group in model order.
   for (int pass = 0; pass < 2; ++pass)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -621,3 +622,64 @@ TEST(Config, ExampleFileHoldsTheDefaults) {
 }
 
 }  // namespace
+
+namespace {
+std::string what_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+// A command-line shorthand (e.g. --anterior) is an override like --set: the same rule and
+// message, its origin naming the option.
+TEST(Config, OverrideOriginNamesTheShorthand) {
+  const std::string body =
+      "sweep.anterior_deg = [-10, 500, 5] is invalid: expected [start, stop, step] in degrees "
+      "with -90 <= start <= stop <= 90 and 0 < step <= 90";
+  EXPECT_EQ(error_of({"sweep.anterior_deg=[-10, 500, 5]"}),
+            "--set sweep.anterior_deg=[-10, 500, 5]: " + body);
+  EXPECT_EQ(what_of([] {
+              coxa::load_config_with_origins(
+                  std::nullopt, {{"sweep.anterior_deg=[-10, 500, 5]", "--anterior -10:500:5"}});
+            }),
+            "--anterior -10:500:5: " + body);
+  // Later overrides win, whatever their origin.
+  const Config c = coxa::load_config_with_origins(
+      std::nullopt, {coxa::set_override("sweep.anterior_deg=[0, 40, 5]"),
+                     {"sweep.anterior_deg=[0, 10, 10]", "--anterior 0:10:10"}});
+  expect_same_grid(c.sweep.anterior_deg, {0, 10, 10}, "anterior");
+}
+
+TEST(Config, TomlFloatReadsBackExactly) {
+  EXPECT_EQ(coxa::toml_float(5.0), "5.0");
+  EXPECT_EQ(coxa::toml_float(-0.0), "-0.0");
+  for (const double v : {-0.0, 0.0, 0.1, 1e-7, -12.25, 5.0, -89.99999999999999}) {
+    const Config c = coxa::load_config(
+        std::nullopt, {"sweep.anterior_deg=[" + coxa::toml_float(v) + ", 10, 5]"});
+    EXPECT_EQ(c.sweep.anterior_deg.start_deg, v) << coxa::toml_float(v);
+    EXPECT_EQ(std::signbit(c.sweep.anterior_deg.start_deg), std::signbit(v)) << v;
+  }
+}
+
+// validate() of one section is the Config's rule for it: the same message, word for word.
+TEST(Config, SectionRulesAreTheConfigsRules) {
+  Config c;
+  c.material.poisson_ratio = 0.5;
+  EXPECT_NE(what_of([&] { coxa::validate(c); }), "");
+  EXPECT_EQ(what_of([&] { coxa::validate(c.material); }), what_of([&] { coxa::validate(c); }));
+  c = Config{};
+  c.load.preset = coxa::LoadPreset::custom;
+  EXPECT_NE(what_of([&] { coxa::validate(c); }), "");
+  EXPECT_EQ(what_of([&] { coxa::validate(c.load); }), what_of([&] { coxa::validate(c); }));
+  c = Config{};
+  c.solver.max_iterations = 0;
+  EXPECT_NE(what_of([&] { coxa::validate(c); }), "");
+  EXPECT_EQ(what_of([&] { coxa::validate(c.solver); }), what_of([&] { coxa::validate(c); }));
+  EXPECT_NO_THROW(coxa::validate(Config{}.material));
+  EXPECT_NO_THROW(coxa::validate(Config{}.load));
+  EXPECT_NO_THROW(coxa::validate(Config{}.solver));
+}

@@ -276,6 +276,71 @@ TEST(ContactSolver, InvalidParametersAreRejectedWithTheirNames) {
   EXPECT_THROW(solve_contact(model, p), ConfigError);
 }
 
+// One rule, one message: a bad hand-made parameter is refused with the config's own message
+// for the key it came from (config_validate.cpp), not a second wording.
+TEST(ContactSolver, InvalidParametersGetTheConfigsMessage) {
+  const JointModel model = demo_model(4);
+  const auto solve_error = [&](const MechanicsParams& p) {
+    try {
+      solve_contact(model, p);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const auto config_error = [](const Config& c) {
+    try {
+      validate(c);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  MechanicsParams p = seed_params(model);
+  Config c;
+  p.poisson_ratio = c.material.poisson_ratio = 0.5;
+  EXPECT_NE(config_error(c), "");
+  EXPECT_EQ(solve_error(p), config_error(c));
+  p = seed_params(model);
+  c = Config{};
+  p.youngs_modulus_mpa = c.material.youngs_modulus_mpa = 2e4;  // above the config's 10000
+  EXPECT_NE(config_error(c), "");
+  EXPECT_EQ(solve_error(p), config_error(c));
+  p = seed_params(model);
+  c = Config{};
+  p.max_iterations = c.solver.max_iterations = 0;
+  EXPECT_NE(config_error(c), "");
+  EXPECT_EQ(solve_error(p), config_error(c));
+  // The load is resolved by the config's [load] rule too.
+  c = Config{};
+  c.load.preset = LoadPreset::custom;
+  EXPECT_NE(config_error(c), "");
+  try {
+    resolve_load(c.load, model);
+    ADD_FAILURE() << "custom load without its vector accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), config_error(c));
+  }
+}
+
+// MechanicsParams' defaults are the config's (one home for each default).
+TEST(ContactSolver, DefaultParamsAreTheDefaultConfigs) {
+  const JointModel model = demo_model(4);
+  ASSERT_FALSE(model.surface.thickness_mm.empty());
+  const MechanicsParams d;
+  const MechanicsParams m = mechanics_params(Config{}, model);
+  EXPECT_EQ(d.youngs_modulus_mpa, m.youngs_modulus_mpa);
+  EXPECT_EQ(d.poisson_ratio, m.poisson_ratio);
+  EXPECT_EQ(d.constant_thickness_mm, m.constant_thickness_mm);
+  EXPECT_EQ(d.min_thickness_mm, m.min_thickness_mm);
+  EXPECT_EQ(d.springs, m.springs);
+  EXPECT_EQ(d.dofs, m.dofs);
+  EXPECT_EQ(d.max_iterations, m.max_iterations);
+  EXPECT_EQ(d.update, m.update);
+  EXPECT_EQ(d.zero_mode_ratio, m.zero_mode_ratio);
+  EXPECT_EQ(d.contact_tolerance, m.contact_tolerance);
+}
+
 TEST(ContactSolver, IterationCapIsReported) {
   const JointModel model = demo_model();
   MechanicsParams p = seed_params(model);

@@ -312,10 +312,11 @@ TEST(Sweep, FailedPoseIsRecordedAndTheRestComplete) {
   EXPECT_TRUE(std::isnan(all[2].contact_area_mm2));
   EXPECT_GT(all[1].peak_pressure_mpa, 0.0);
 
-  // Through the CLI: exit 0 with the failure recorded, exit 4 with --strict.
+  // Through the CLI: exit 0 with the failure recorded, exit 4 with --strict. The grid stays
+  // within sweep.lateral_deg's range (|angle| <= 90): a 90 deg turn already fails.
   const fs::path dir = test::scratch_dir("sweep-failed");
   const std::string base =
-      "sweep " + cap_model_file().string() + " --anterior 0:0:1 --lateral 0:180:90 ";
+      "sweep " + cap_model_file().string() + " --anterior 0:0:1 --lateral 0:90:45 ";
   ASSERT_EQ(
       test::run_coxa(base + "--json --out " + (dir / "s.h5").string(), (dir / "log").string()), 0);
   const std::string log = read_text(dir / "log");
@@ -409,6 +410,63 @@ TEST(Sweep, CliOptimumRespectsTheCoverageLimit) {
   EXPECT_EQ(*f.attr_double("/sweep/optimum", "peak_pressure_mpa"), best_admitted);
   EXPECT_LT(best_any, best_admitted);
   EXPECT_EQ(f.attr_double("/sweep/low_pressure_zone", "margin_pct"), 5.0);
+}
+
+// --anterior and --lateral are shorthands for sweep.anterior_deg and sweep.lateral_deg: the
+// config's range rule applies to them with the message (and exit code) of the --set of the
+// key, and an in-range one gives the same run as that --set.
+TEST(Sweep, GridOptionsAreShorthandsForTheirKeys) {
+  const fs::path dir = test::scratch_dir("sweep-shorthand");
+  const std::string sweep = "sweep " + cap_model_file().string() + " --threads 2 ";
+  const std::string rule =
+      "sweep.anterior_deg = [-10, 500, 5] is invalid: expected [start, stop, step] in degrees "
+      "with -90 <= start <= stop <= 90 and 0 < step <= 90";
+  EXPECT_EQ(test::run_coxa(sweep + "--anterior -10:500:5 --lateral 0:5:5 --out " +
+                               (dir / "a.h5").string(),
+                           (dir / "a.log").string()),
+            2);
+  EXPECT_EQ(test::run_coxa(sweep + "--set 'sweep.anterior_deg=[-10, 500, 5]' --lateral 0:5:5 --out " +
+                               (dir / "b.h5").string(),
+                           (dir / "b.log").string()),
+            2);
+  EXPECT_NE(read_text(dir / "a.log").find("--anterior -10:500:5: " + rule), std::string::npos)
+      << read_text(dir / "a.log");
+  EXPECT_NE(read_text(dir / "b.log").find("--set sweep.anterior_deg=[-10, 500, 5]: " + rule),
+            std::string::npos)
+      << read_text(dir / "b.log");
+  // A lateral grid past 90 deg is refused too (it used to bypass the config's check).
+  EXPECT_EQ(test::run_coxa(sweep + "--anterior 0:0:1 --lateral 0:180:90 --out " +
+                               (dir / "c.h5").string(),
+                           (dir / "c.log").string()),
+            2);
+  EXPECT_NE(read_text(dir / "c.log").find("--lateral 0:180:90: sweep.lateral_deg = [0, 180, 90]"),
+            std::string::npos)
+      << read_text(dir / "c.log");
+  for (const char* name : {"a.h5", "b.h5", "c.h5"}) EXPECT_FALSE(fs::exists(dir / name)) << name;
+
+  // In range: the same configuration and answers as the --set; the shorthand beats a --set.
+  ASSERT_EQ(test::run_coxa(sweep + "--anterior 0:10:10 --lateral 0:5:5 --out " +
+                           (dir / "short.h5").string()),
+            0);
+  ASSERT_EQ(test::run_coxa(sweep + "--set 'sweep.anterior_deg=[0, 10, 10]' "
+                                   "--set 'sweep.lateral_deg=[0, 5, 5]' --out " +
+                           (dir / "set.h5").string()),
+            0);
+  ASSERT_EQ(test::run_coxa(sweep + "--anterior 0:10:10 --set 'sweep.anterior_deg=[0, 40, 5]' "
+                                   "--lateral 0:5:5 --out " +
+                           (dir / "both.h5").string()),
+            0);
+  const h5::File a = h5::File::open_read(dir / "short.h5");
+  for (const char* other : {"set.h5", "both.h5"}) {
+    const h5::File b = h5::File::open_read(dir / other);
+    EXPECT_EQ(a.attr_string("/", "config_toml"), b.attr_string("/", "config_toml")) << other;
+    for (const char* d : {"/sweep/anterior_deg", "/sweep/lateral_deg", "/sweep/peak_pressure_mpa"}) {
+      const std::vector<double> x = a.read_f64(d).data, y = b.read_f64(d).data;
+      ASSERT_EQ(x.size(), y.size()) << other << " " << d;
+      for (std::size_t i = 0; i < x.size(); ++i)  // bit for bit, a failed pose's NaN included
+        EXPECT_TRUE(x[i] == y[i] || (std::isnan(x[i]) && std::isnan(y[i]))) << other << " " << d;
+    }
+  }
 }
 
 TEST(Sweep, CliRefusesBadGridsAndAnAbsentCudaBackend) {
