@@ -22,7 +22,7 @@
 #include "coxa/detail/spring_constants.hpp"
 #include "coxa/detail/zero_mode_check.hpp"
 #include "coxa/error.hpp"
-#include "mechanics/check_params.hpp"
+#include "coxa/contact_solver.hpp"
 
 namespace coxa::reference {
 
@@ -237,7 +237,7 @@ void fill_outputs(const JointModel& model, const ElementTable& t, const Mechanic
 }  // namespace
 
 ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
-  mechanics::check_params(p);
+  validate(p);  // config's rules, as solve_contact
   const JointSurface& s = model.surface;
   const std::size_t m = s.size();
   ContactResult r;
