@@ -8,7 +8,6 @@
 #include "coxa/detail/element_stiffness.hpp"
 #include "coxa/detail/spring_constants.hpp"
 #include "coxa/units.hpp"
-#include "mechanics/check_params.hpp"
 
 namespace coxa {
 
@@ -62,7 +61,7 @@ detail::PoseTablesView SweepTables::view() const {
 
 SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment,
                                const MechanicsParams& params, const JointSurfaceConfig& config) {
-  mechanics::check_params(params);
+  validate(params);  // config's rules (contact_solver.hpp)
   const JointSurface& s = model.surface;
   const std::size_t n = s.size();
   SweepTables t;
