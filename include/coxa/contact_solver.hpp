@@ -32,17 +32,10 @@ struct MechanicsParams {
   PelvisDofs dofs = DofsConfig{}.pelvis;
   Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
   Eigen::Vector3d force_point_mm{0, 0, 0};  // its point of application, hip frame
-<<<<<<< HEAD
-  int max_iterations = 100;
-  PruneUpdate update = PruneUpdate::reassemble;  // solve_contact only (detail::SumsUpdate)
-  double zero_mode_ratio = 1e-6;
-  double contact_tolerance = 1e-4;  // relative to max |delta_n|, see SolverConfig
-=======
   int max_iterations = SolverConfig{}.max_iterations;
-  PruneUpdate update = SolverConfig{}.update;
+  PruneUpdate update = SolverConfig{}.update;  // solve_contact only (detail::SumsUpdate)
   double zero_mode_ratio = SolverConfig{}.zero_mode_ratio;
   double contact_tolerance = SolverConfig{}.contact_tolerance;  // relative to max |delta_n|
->>>>>>> params
 };
 
 // Checks params by the config's rules for the keys they came from (validate() of

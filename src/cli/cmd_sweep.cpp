@@ -47,20 +47,13 @@ JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
 }
 
 int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
-<<<<<<< HEAD
   pipeline::SweepCaseRequest rq;
-  rq.config = resolve_config(g);
-  if (!o.anterior.empty()) rq.config.sweep.anterior_deg = parse_grid(o.anterior, "--anterior");
-  if (!o.lateral.empty()) rq.config.sweep.lateral_deg = parse_grid(o.lateral, "--lateral");
-=======
-  SweepCaseRequest rq;
   std::vector<ConfigOverride> shorthands;
   if (!o.anterior.empty())
     shorthands.push_back(grid_override("sweep.anterior_deg", o.anterior, "--anterior"));
   if (!o.lateral.empty())
     shorthands.push_back(grid_override("sweep.lateral_deg", o.lateral, "--lateral"));
   rq.config = resolve_config(g, shorthands);
->>>>>>> params
   if (o.chunk == 0) throw ConfigError("--chunk 0: expected at least 1 pose per chunk");
   rq.model_path = o.model;
   rq.out_path = o.out;
