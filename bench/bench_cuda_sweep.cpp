@@ -18,7 +18,7 @@
 #include "coxa/backend.hpp"
 #include "coxa/prepare.hpp"
 #include "coxa/sweep.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 #include "sweep_device.hpp"
 
 namespace {

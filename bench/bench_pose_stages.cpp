@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "coxa/config.hpp"
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "coxa/osteotomy.hpp"
 #include "coxa/prepare.hpp"
 #include "coxa/sweep.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // Sweep throughput (complete pose-solves per second): the batched matrix-product formulation
-// of sweep-math.md and the fused per-pose path (the GPU code) against the direct per-pose path, side by side in one run, on a 20k-triangle
+// of docs/sweep-math.md and the fused per-pose path (the GPU code) against the direct per-pose path, side by side in one run, on a 20k-triangle
 // joint (the demo's analytic socket at 58 rings), 1 and all threads. Smoke size: 1k triangles.
 #include <benchmark/benchmark.h>
 

@@ -14,8 +14,9 @@
 #include <vector>
 
 #include "coxa/backend.hpp"
+#include "sweep/backend_detail.hpp"
 #include "coxa/error.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 #include "device_info.hpp"
 #include "sweep/parallel_for.hpp"
 #include "sweep_device.hpp"

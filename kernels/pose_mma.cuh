@@ -1,5 +1,5 @@
 // The weights-and-assembly pass on the FP64 tensor cores (the lockstep_tensor_core policy): the stiffness sums of a
-// block's poses are the product W (poses x rows) . Khat (rows x 42) of sweep-math.md, taken
+// block's poses are the product W (poses x rows) . Khat (rows x 42) of docs/sweep-math.md, taken
 // tile by tile with warp matrix multiply-accumulates (WMMA, 8 x 8 x 4 doubles) instead of 42
 // multiply-adds per row on every thread. Each thread still computes its pose's weights, area
 // moments, candidate bits and set hash with the shared per-triangle code (detail::weights_rows
@@ -13,7 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "pose_tiles.cuh"
 
 namespace coxa::cuda {

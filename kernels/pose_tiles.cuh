@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "sweep_device.hpp"
 
 namespace coxa::cuda {

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "cuda_check.hpp"
 #include "pose_mma.cuh"
 #include "pose_tiles.cuh"

@@ -2,12 +2,12 @@
 // sweep_device.cu) so the host glue (cuda_backend.cpp) includes no CUDA header and the .cu
 // includes no Eigen. One DeviceSweep per GPU: the model's triangle tables are copied once,
 // then chunks of poses are solved with one GPU thread per pose running the shared per-pose
-// code (include/coxa/detail/pose_solve.hpp).
+// code (src/pose/pose_solve.hpp).
 #pragma once
 #include <cstddef>
 #include <memory>
 
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "kernel_policies.hpp"
 
 namespace coxa::cuda {

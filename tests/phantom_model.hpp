@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "coxa/ct_prepare.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/segmentation.hpp"
 

@@ -1,5 +1,5 @@
 // The test oracle of solve_contact: the direct Eigen active-set solve that solve_contact was
-// before it became a host call of the shared per-pose code (include/coxa/detail/pose_loop.hpp).
+// before it became a host call of the shared per-pose code (src/pose/pose_loop.hpp).
 // Kept as it was - std::vector sets, a hash set of the sets seen, the element table and the
 // zero-stiffness check assembled from scratch each pass - so that the equivalence test
 // (tests/unit/test_solver_equivalence.cpp) compares two independent implementations of the
@@ -15,12 +15,12 @@
 #include <string_view>
 #include <unordered_set>
 
-#include "coxa/detail/cholesky.hpp"
-#include "coxa/detail/element_stiffness.hpp"
-#include "coxa/detail/packed_sym6.hpp"
-#include "coxa/detail/pose_loop.hpp"
-#include "coxa/detail/spring_constants.hpp"
-#include "coxa/detail/zero_mode_check.hpp"
+#include "pose/cholesky.hpp"
+#include "pose/element_stiffness.hpp"
+#include "pose/packed_sym6.hpp"
+#include "pose/pose_loop.hpp"
+#include "pose/spring_constants.hpp"
+#include "pose/zero_mode_check.hpp"
 #include "coxa/error.hpp"
 #include "coxa/contact_solver.hpp"
 

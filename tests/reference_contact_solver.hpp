@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "coxa/contact_solver.hpp"
-#include "coxa/detail/packed_sym6.hpp"
+#include "pose/packed_sym6.hpp"
 
 namespace coxa::reference {
 
@@ -24,7 +24,7 @@ struct ElementTable {
 
 ElementTable build_element_table(const JointModel& model, const MechanicsParams& params);
 
-// The zero-stiffness ratio (include/coxa/detail/zero_mode_check.hpp) of the active springs,
+// The zero-stiffness ratio (src/pose/zero_mode_check.hpp) of the active springs,
 // assembled from the table (translation only when dofs == translation); 0 when none is active.
 double stiffness_ratio(const JointModel& model, const ElementTable& table,
                        const std::vector<std::uint8_t>& active, PelvisDofs dofs);

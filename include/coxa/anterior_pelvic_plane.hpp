@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/pelvic_landmarks.hpp"
 
 namespace coxa {

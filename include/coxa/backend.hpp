@@ -1,4 +1,4 @@
-// The compute backends behind the sweep (architecture.md): "cpu" is always there; "cuda" is
+// The compute backends behind the sweep (docs/architecture.md): "cpu" is always there; "cuda" is
 // built when nvcc was found at configure time. Without CUDA, asking for it throws
 // BackendUnavailable with a clear message; "auto" picks CUDA when a device is present.
 // A backend only solves chunks of poses (PoseSolver); the one sweep driver
@@ -58,12 +58,5 @@ std::string cuda_backend_unavailable_reason();
 
 // name: "auto" | "cpu" | "cuda". threads: CPU worker threads (0 = all cores).
 std::unique_ptr<Backend> make_backend(const std::string& name, int threads = 0);
-
-namespace detail {
-std::unique_ptr<Backend> make_cpu_backend(int threads);
-std::unique_ptr<Backend> make_cuda_backend(int threads);  // throws BackendUnavailable when not built
-bool cuda_device_present();
-std::string cuda_status_text();
-}  // namespace detail
 
 }  // namespace coxa

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "coxa/config.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/solve_status.hpp"
 
 namespace coxa {

@@ -14,14 +14,10 @@
 #include <Eigen/Core>
 #include <functional>
 
+#include "coxa/model_types.hpp"  // Coverage
+
 namespace coxa {
 
-struct Coverage {
-  double lce_deg = 0;
-  double ace_deg = 0;
-  double acetabular_index_deg = 0;
-  double head_coverage_pct = 0;
-};
 
 // Distance from the head centre to the acetabular surface along a hip-frame unit direction,
 // or a negative value where no acetabulum covers the head in that direction.

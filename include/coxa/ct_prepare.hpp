@@ -5,7 +5,7 @@
 
 #include "coxa/config.hpp"
 #include "coxa/coverage.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/pelvic_landmarks.hpp"
 #include "coxa/volume.hpp"
 

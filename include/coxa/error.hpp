@@ -1,5 +1,5 @@
 // coxa error types. Every exception the library throws derives from coxa::Error and
-// carries the process exit code the CLI should return (interface.md "Exit codes").
+// carries the process exit code the CLI should return (README.md, "Exit codes").
 // Library code never calls exit(); per-pose failures are a SolveStatus, not an exception.
 #pragma once
 #include <stdexcept>

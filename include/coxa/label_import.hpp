@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "coxa/ct_prepare.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {

@@ -15,7 +15,7 @@
 
 #include "coxa/config.hpp"
 #include "coxa/coverage.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {
@@ -52,10 +52,6 @@ struct Fragment {
 // triangle inside it) or leaves no fragment voxel.
 Fragment cut_fragment(const JointModel& model, LabelVolume* labels, const Cut& cut);
 
-struct Pose {
-  double anterior_deg = 0, lateral_deg = 0, axial_deg = 0;
-  Eigen::Vector3d translation_mm{0, 0, 0};
-};
 
 // Thickness of triangle e of `model` when its centroid has moved to `moved_centroid`: the
 // measured thickness plus the change of its distance from the femoral head centre (or the gap

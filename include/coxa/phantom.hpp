@@ -3,7 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {

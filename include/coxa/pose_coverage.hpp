@@ -36,7 +36,7 @@
 
 #include "coxa/config.hpp"
 #include "coxa/coverage.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/osteotomy.hpp"
 #include "coxa/volume.hpp"
 

@@ -1,4 +1,4 @@
-// Building a JointModel from segmented surfaces (interface.md: `coxa prepare --acetabulum`).
+// Building a JointModel from segmented surfaces (README.md: `coxa prepare --acetabulum`).
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
@@ -6,7 +6,7 @@
 #include <string>
 
 #include "coxa/config.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/mesh.hpp"
 
 namespace coxa {

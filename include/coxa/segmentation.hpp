@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {

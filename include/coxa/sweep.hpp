@@ -39,7 +39,7 @@ struct SweepRequest {
   JointSurfaceConfig joint_surface;
   std::vector<double> anterior_deg, lateral_deg;  // the grid
   bool fields = false;
-  // "batched": the matrix-product formulation of sweep-math.md (default, fastest on a CPU);
+  // "batched": the matrix-product formulation of docs/sweep-math.md (default, fastest on a CPU);
   // "fused": the same per-pose code assembling pose by pose (what a GPU thread runs);
   // "direct": posed_model + solve_contact per pose (the reference). All give the same answers.
   std::string formulation = "batched";

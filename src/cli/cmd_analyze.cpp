@@ -4,8 +4,8 @@
 #include "pipeline/analysis.hpp"
 #include "coxa/error.hpp"
 #include "cli/commands.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 
 namespace coxa::cli {
 

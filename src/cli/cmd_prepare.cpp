@@ -9,8 +9,8 @@
 #include "pipeline/prepare_ct.hpp"
 #include "pipeline/prepare_mesh.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/prepare.hpp"
 
 namespace coxa::cli {

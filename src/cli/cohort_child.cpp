@@ -13,7 +13,7 @@
 
 #include "pipeline/cohort_patient.hpp"
 #include "cohort/patient_folder.hpp"
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
 
 extern char** environ;

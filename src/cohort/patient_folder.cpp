@@ -6,10 +6,10 @@
 #include <fstream>
 
 #include "cohort/csv.hpp"
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/sweep_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/sweep_file.hpp"
 
 namespace coxa::cohort {
 

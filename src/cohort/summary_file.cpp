@@ -7,10 +7,10 @@
 #include <map>
 
 #include "cohort/csv.hpp"
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 
 namespace coxa::cohort {
 

@@ -16,7 +16,7 @@
 #include <system_error>
 #include <type_traits>
 
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
 

@@ -1,4 +1,4 @@
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 
 #include <unistd.h>
 

@@ -1,7 +1,7 @@
 // RAII wrappers over the HDF5 C API (hdf5_file.hpp). Every failure becomes an IoError (write)
 // or an InputError (read) that names the file and the object, plus HDF5's own innermost
 // message where it has one, because HDF5's automatic stderr printing is switched off.
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 
 #include <hdf5.h>
 

@@ -3,7 +3,7 @@
 #include <hdf5.h>
 
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace coxa::h5 {
 

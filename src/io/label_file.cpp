@@ -3,7 +3,7 @@
 #include <fmt/format.h>
 
 #include "coxa/error.hpp"
-#include "coxa/model_file.hpp"
+#include "io/model_file.hpp"
 
 namespace coxa {
 

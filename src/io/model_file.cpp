@@ -1,6 +1,6 @@
 // model.h5 and result files: the /model and /analysis groups and the root provenance
-// attributes of interface.md "HDF5 layout". Arrays of 3-vectors are stored (n,3) row-major.
-#include "coxa/model_file.hpp"
+// attributes of docs/hdf5-layout.md. Arrays of 3-vectors are stored (n,3) row-major.
+#include "io/model_file.hpp"
 
 #include <cmath>
 #include <ctime>

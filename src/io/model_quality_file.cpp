@@ -1,6 +1,6 @@
 // /model/quality: the prepare step's quality report (model_quality.hpp) in model.h5.
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/model_quality.hpp"
 
 namespace coxa {

@@ -1,5 +1,5 @@
-// The /sweep group's writer and reader (coxa/sweep_file.hpp).
-#include "coxa/sweep_file.hpp"
+// The /sweep group's writer and reader (io/sweep_file.hpp).
+#include "io/sweep_file.hpp"
 
 #include <fmt/format.h>
 
@@ -19,7 +19,7 @@ struct Quantity {
   const char* name;
   const char* units;
 };
-// The per-pose float quantities in the order of interface.md.
+// The per-pose float quantities in the order of docs/hdf5-layout.md.
 constexpr Quantity kFloat[] = {{"peak_pressure_mpa", "MPa"}, {"mean_pressure_mpa", "MPa"},
                                {"contact_area_mm2", "mm^2"}, {"lce_deg", "deg"},
                                {"ace_deg", "deg"},           {"head_coverage_pct", "%"}};
@@ -137,8 +137,9 @@ OptimumSearch SweepWriter::optimum_search(std::optional<double> lce_deg_max) con
   return q;
 }
 
-std::vector<std::uint8_t> SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& baseline,
-                               const Coverage& cov, double zone_margin_pct) {
+void SweepWriter::write_result(const SweepOptimum& opt, const ContactResult& baseline,
+                               const Coverage& cov, const std::vector<std::uint8_t>& zone,
+                               double zone_margin_pct) {
   if (written_ != poses())
     throw IoError(fmt::format("sweep writer: {} of {} poses written", written_, poses()));
   const hsize na = anterior_.size(), nl = lateral_.size();
@@ -167,12 +168,10 @@ std::vector<std::uint8_t> SweepWriter::write_result(const SweepOptimum& opt, con
   file_.set_attr("/sweep/baseline", "iterations", static_cast<std::int64_t>(baseline.iterations));
   file_.set_attr("/sweep/baseline", "status", static_cast<std::int64_t>(baseline.status));
   file_.set_attr("/sweep/baseline", "status_name", to_string(baseline.status));
-  const std::vector<std::uint8_t> zone =
-      opt.found ? low_pressure_zone(peak_, status_, opt.peak_pressure_mpa, zone_margin_pct)
-                : std::vector<std::uint8_t>(poses(), 0);
+  if (zone.size() != poses())
+    throw IoError(fmt::format("sweep writer: a low-pressure zone of {} poses for a grid of {}", zone.size(), poses()));
   file_.write("/sweep/low_pressure_zone", zone, {na, nl}, "1");
   file_.set_attr("/sweep/low_pressure_zone", "margin_pct", zone_margin_pct);
-  return zone;
 }
 
 bool holds_sweep(const h5::File& file) { return file.exists(at(kFloat[0].name)); }

@@ -1,5 +1,5 @@
 // The single analysis of one pose (physics.md section 3): the shared per-pose code of the sweep
-// (include/coxa/detail/pose_solve.hpp - the same active-set loop, pruning rule, cycle handling
+// (src/pose/pose_solve.hpp - the same active-set loop, pruning rule, cycle handling
 // and statuses) run on the host over the tables of the unmoved model, every triangle a spring.
 //
 // Start with every spring active; solve K_active U = F; deactivate active springs in tension
@@ -16,7 +16,7 @@
 
 #include "coxa/error.hpp"
 #include "coxa/osteotomy.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 
 namespace coxa {
 

@@ -1,6 +1,6 @@
 // JointModel helpers: names of sides, local frames, and the consistency check every model
 // passes before it is solved or written.
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 
 #include <fmt/format.h>
 

@@ -4,8 +4,8 @@
 
 #include <chrono>
 
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 
 namespace coxa::pipeline {
 

@@ -7,7 +7,7 @@
 #include "io/json_writer.hpp"
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 
 namespace coxa::pipeline {
 

@@ -15,12 +15,12 @@
 #include "pipeline/sweep_case.hpp"
 #include "cohort/patient_folder.hpp"
 #include "cohort/patient_log.hpp"
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/joint_model.hpp"
-#include "coxa/model_file.hpp"
-#include "coxa/sweep_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "coxa/model_types.hpp"
+#include "io/model_file.hpp"
+#include "io/sweep_file.hpp"
 
 namespace coxa::pipeline {
 

@@ -6,8 +6,8 @@
 #include <algorithm>
 
 #include "coxa/ct_io.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "pipeline/prepare_ct.hpp"
 #include "report/report.hpp"

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "coxa/config.hpp"
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "pipeline/analysis.hpp"
 #include "pipeline/sweep_case.hpp"
 

@@ -13,8 +13,8 @@
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/find_pelvic_landmarks.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/model_quality.hpp"
 
 namespace coxa::pipeline {

@@ -8,10 +8,10 @@
 #include <sstream>
 #include <vector>
 
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/prepare.hpp"
 
 namespace coxa::pipeline {

@@ -5,7 +5,7 @@
 #include "pipeline/prepare_ct.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/label_import.hpp"
-#include "coxa/model_file.hpp"
+#include "io/model_file.hpp"
 
 namespace coxa::pipeline {
 

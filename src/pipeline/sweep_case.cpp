@@ -12,11 +12,11 @@
 #include <optional>
 
 #include "io/json_writer.hpp"
-#include "coxa/sweep_file.hpp"
+#include "io/sweep_file.hpp"
 #include "coxa/backend.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/pose_coverage.hpp"
 #include "coxa/sweep.hpp"
 
@@ -137,9 +137,14 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
     backend->sweep(
         req, [&](const SweepChunk& c) { writer.write_chunk(c); },
         [&](std::size_t done, std::size_t total) { progress(done, total); });
-    res.optimum = find_optimum(writer.optimum_search(config.sweep.lce_deg_max));
-    res.low_pressure_zone = writer.write_result(res.optimum, res.baseline, res.baseline_coverage,
-                                                config.sweep.zone_margin_pct);
+    const OptimumSearch search = writer.optimum_search(config.sweep.lce_deg_max);
+    res.optimum = find_optimum(search);
+    res.low_pressure_zone = res.optimum.found
+                                ? low_pressure_zone(*search.peak_pressure_mpa, *search.status,
+                                                    res.optimum.peak_pressure_mpa, config.sweep.zone_margin_pct)
+                                : std::vector<std::uint8_t>(writer.poses(), 0);
+    writer.write_result(res.optimum, res.baseline, res.baseline_coverage, res.low_pressure_zone,
+                        config.sweep.zone_margin_pct);
     res.backend = backend->name();
     res.device = backend->device();
     write_provenance(file, FileProvenance{to_toml(config), res.backend, res.device, rq.command});

@@ -4,7 +4,7 @@
 
 #include <fstream>
 
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include "coxa/error.hpp"
 
 namespace coxa::report {

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "coxa/atomic_path.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/atomic_path.hpp"
+#include "io/hdf5_file.hpp"
 #include "report/output_file.hpp"
 
 namespace coxa::report {

@@ -9,10 +9,10 @@
 #include <limits>
 
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/sweep.hpp"
-#include "coxa/sweep_file.hpp"
+#include "io/sweep_file.hpp"
 
 namespace coxa::report {
 

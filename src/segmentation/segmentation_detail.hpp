@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "coxa/joint_model.hpp"
+#include "coxa/model_types.hpp"
 #include "geometry/ct_probe.hpp"
 #include "coxa/volume.hpp"
 #include "sweep/parallel_for.hpp"

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include "coxa/backend.hpp"
+#include "sweep/backend_detail.hpp"
 #include "coxa/error.hpp"
 
 namespace coxa {

@@ -8,7 +8,9 @@
 #include <vector>
 
 #include "coxa/backend.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "sweep/backend_detail.hpp"
+#include "pose/sweep_tables.hpp"
+#include "sweep/cpu_pose_loop.hpp"
 #include "sweep/parallel_for.hpp"
 
 namespace coxa::detail {

@@ -1,12 +1,13 @@
-// solve_poses_cpu (include/coxa/sweep_tables.hpp): the CPU's loop over poses around the
+// solve_poses_cpu (src/sweep/cpu_pose_loop.hpp): the CPU's loop over poses around the
 // shared per-pose code. "batched" computes the weights of a batch of poses, assembles all of
-// them with one matrix product per triangle group (W * [Khat | Kcheck], sweep-math.md), then
+// them with one matrix product per triangle group (W * [Khat | Kcheck], docs/sweep-math.md), then
 // iterates each pose with cached weights and strains; "fused" does the whole pose in detail::
 // code exactly as a thread of the GPU's lockstep kernel does.
 #include <Eigen/Core>
 #include <algorithm>
 
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
+#include "sweep/cpu_pose_loop.hpp"
 
 namespace coxa {
 

@@ -1,6 +1,7 @@
 // The CUDA backend when coxa was built without CUDA: every entry point says so clearly.
 // (Compiled only when COXA_WITH_CUDA is OFF; kernels/ provides the real one otherwise.)
 #include "coxa/backend.hpp"
+#include "sweep/backend_detail.hpp"
 #include "coxa/error.hpp"
 
 namespace coxa::detail {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "coxa/backend.hpp"
+#include "sweep/backend_detail.hpp"
 #include "coxa/error.hpp"
 #include "coxa/sweep.hpp"
 

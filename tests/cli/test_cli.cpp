@@ -3,7 +3,7 @@
 
 #include <fstream>
 
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

@@ -15,7 +15,7 @@
 #include "cohort/mpi_world.hpp"
 #include "cohort/patient_result.hpp"
 #include "cohort/summary_file.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

@@ -7,8 +7,8 @@
 
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/segmentation.hpp"
 #include "test_support.hpp"

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <string>
 
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

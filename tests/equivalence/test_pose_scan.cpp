@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "coxa/prepare.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

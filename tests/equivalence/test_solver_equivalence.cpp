@@ -1,4 +1,4 @@
-// solve_contact (the shared per-pose code of include/coxa/detail/pose_loop.hpp, run on the
+// solve_contact (the shared per-pose code of src/pose/pose_loop.hpp, run on the
 // host) against the direct Eigen solve it replaced (tests/reference_contact_solver.cpp), on
 // seeded random models, loads, spring models, DOFs, thicknesses, reference points and update
 // rules: the same status, active set, iterations, reactivations and ambiguous springs, and the
@@ -16,7 +16,7 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 #include "reference_contact_solver.hpp"
 #include "test_support.hpp"
 

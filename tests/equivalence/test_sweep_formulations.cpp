@@ -1,4 +1,4 @@
-// The batched sweep formulation (sweep-math.md) against the direct per-pose solve, pose by
+// The batched sweep formulation (docs/sweep-math.md) against the direct per-pose solve, pose by
 // pose, on a phantom CT model and on seeded random poses of an analytic socket.
 #include <gtest/gtest.h>
 
@@ -8,7 +8,8 @@
 #include "coxa/phantom.hpp"
 #include "coxa/segmentation.hpp"
 #include "coxa/sweep.hpp"
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
+#include "sweep/cpu_pose_loop.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

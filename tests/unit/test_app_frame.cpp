@@ -9,8 +9,8 @@
 
 #include "coxa/anterior_pelvic_plane.hpp"
 #include "coxa/ct_prepare.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/model_file.hpp"
+#include "io/hdf5_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/prepare.hpp"
 #include "coxa/segmentation.hpp"

@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <numbers>
 
-#include "coxa/detail/spring_constants.hpp"
+#include "pose/spring_constants.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

@@ -12,7 +12,7 @@
 #include "cohort/patient_result.hpp"
 #include "cohort/summary_file.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "test_support.hpp"
 
 namespace coxa {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <random>
 
-#include "coxa/detail/element_stiffness.hpp"
-#include "coxa/detail/spring_constants.hpp"
+#include "pose/element_stiffness.hpp"
+#include "pose/spring_constants.hpp"
 #include "coxa/error.hpp"
 #include "reference_contact_solver.hpp"
 #include "test_support.hpp"

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 
 namespace {
 

@@ -19,9 +19,9 @@
 #include "coxa/ct_io.hpp"
 #include "coxa/ct_prepare.hpp"
 #include "coxa/error.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "coxa/label_import.hpp"
-#include "coxa/model_file.hpp"
+#include "io/model_file.hpp"
 #include "coxa/phantom.hpp"
 #include "test_support.hpp"
 

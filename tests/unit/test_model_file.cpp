@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "coxa/error.hpp"
-#include "coxa/model_file.hpp"
+#include "io/model_file.hpp"
 
 namespace {
 

@@ -1,6 +1,6 @@
 // A minimal 3-vector of doubles usable on host and device (Eigen is host-only here).
 #pragma once
-#include "coxa/detail/hd.hpp"
+#include "pose/hd.hpp"
 
 namespace coxa::detail {
 

@@ -1,7 +1,7 @@
 // Spring stiffness per unit area of a confined elastic layer (physics.md section 2,
 // elastic-foundation model after Bei & Fregly 2004). E in MPa, h in mm -> N/mm^3.
 #pragma once
-#include "coxa/detail/hd.hpp"
+#include "pose/hd.hpp"
 
 namespace coxa::detail {
 

@@ -1,9 +1,9 @@
-// The triangle tables of the sweep (../shared/design/sweep-math.md) and the CPU pose loop.
+// The triangle tables of the sweep (docs/sweep-math.md): what the shared per-pose code reads.
 // Element matrices are computed once per model about the rotation centre o with unit
 // thickness and carried to every pose by K(pose) = T [sum_e w_e Khat_e] T^T (moving
 // triangles) + sum_e w_e Khat_e (fixed ones), w_e = active_e / h_e(pose). Rows are stored
 // moving-first so both groups are contiguous; model_index maps rows back to triangles.
-// The per-pose code is include/coxa/detail/pose_solve.hpp, shared with the CUDA backend.
+// The per-pose code is src/pose/pose_solve.hpp, shared with the CUDA backend.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -11,7 +11,7 @@
 
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
-#include "coxa/detail/pose_solve.hpp"
+#include "pose/pose_solve.hpp"
 #include "coxa/osteotomy.hpp"
 #include "coxa/sweep.hpp"
 
@@ -41,16 +41,5 @@ void pose_transform(const Pose& pose, double* r9, double* t3);
 
 // A pose's totals as they are (the sweep driver gives a failed pose its NaN).
 PoseOutcome outcome_from_totals(const detail::PoseTotals& totals);
-
-// How the CPU assembles a pose's first stiffness: "batched" = one matrix product W * K for a
-// batch of poses (sweep-math.md), "fused" = summed per pose while the weights are computed
-// (the code the GPU runs). Both then iterate with detail::pose_iterate.
-enum class CpuAssembly { batched, fused };
-
-// Solves `poses` on the calling thread; outcomes are filled in and, when fields is non-null
-// (poses.size() x model triangles, zeroed), each pose's pressure map.
-void solve_poses_cpu(const SweepTables& tables, CpuAssembly assembly,
-                     const std::vector<Pose>& poses, std::vector<PoseOutcome>& outcomes,
-                     float* fields);
 
 }  // namespace coxa

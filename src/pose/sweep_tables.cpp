@@ -1,12 +1,12 @@
-// The sweep's triangle tables (include/coxa/sweep_tables.hpp): what every pose of one model
+// The sweep's triangle tables (src/pose/sweep_tables.hpp): what every pose of one model
 // and fragment shares, computed once on the host (and copied once to a GPU).
-#include "coxa/sweep_tables.hpp"
+#include "pose/sweep_tables.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "coxa/detail/element_stiffness.hpp"
-#include "coxa/detail/spring_constants.hpp"
+#include "pose/element_stiffness.hpp"
+#include "pose/spring_constants.hpp"
 #include "coxa/units.hpp"
 
 namespace coxa {

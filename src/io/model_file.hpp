@@ -1,11 +1,11 @@
-// model.h5 and result files (interface.md "HDF5 layout").
+// model.h5 and result files (docs/hdf5-layout.md).
 #pragma once
 #include <filesystem>
 #include <string>
 
 #include "coxa/contact_solver.hpp"
-#include "coxa/hdf5_file.hpp"
-#include "coxa/joint_model.hpp"
+#include "io/hdf5_file.hpp"
+#include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdint>
 
-#include "coxa/detail/cholesky.hpp"
-#include "coxa/detail/pose_sums.hpp"
-#include "coxa/detail/pose_tables.hpp"
-#include "coxa/detail/zero_mode_check.hpp"
+#include "pose/cholesky.hpp"
+#include "pose/pose_sums.hpp"
+#include "pose/pose_tables.hpp"
+#include "pose/zero_mode_check.hpp"
 
 namespace coxa::detail {
 

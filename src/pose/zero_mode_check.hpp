@@ -15,9 +15,9 @@
 //                area-weighted mean squared distance of the check springs from their centroid.
 // Both are independent of the reference point.
 #pragma once
-#include "coxa/detail/cholesky.hpp"
-#include "coxa/detail/hd.hpp"
-#include "coxa/detail/sym3_eigen.hpp"
+#include "pose/cholesky.hpp"
+#include "pose/hd.hpp"
+#include "pose/sym3_eigen.hpp"
 
 namespace coxa::detail {
 

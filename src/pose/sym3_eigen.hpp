@@ -4,7 +4,7 @@
 #pragma once
 #include <cmath>
 
-#include "coxa/detail/hd.hpp"
+#include "pose/hd.hpp"
 
 namespace coxa::detail {
 

@@ -1,8 +1,8 @@
 // Symmetric 6x6 matrices stored as their 21 upper-triangle entries, row by row:
 // (0,0) (0,1) ... (0,5) (1,1) ... (5,5). This is the layout of every element stiffness, the
-// assembled stiffness, and the rows of the sweep's assembly product (sweep-math.md).
+// assembled stiffness, and the rows of the sweep's assembly product (docs/sweep-math.md).
 #pragma once
-#include "coxa/detail/hd.hpp"
+#include "pose/hd.hpp"
 
 namespace coxa::detail {
 

@@ -1,6 +1,6 @@
 // The per-pose physics of the sweep, written once for host and device (COXA_HD): the CPU
 // backend calls it in a loop over poses on its threads, the CUDA backend calls it with one
-// GPU thread per pose. Formulation: ../shared/design/sweep-math.md. For a pose (R, t) about
+// GPU thread per pose. Formulation: docs/sweep-math.md. For a pose (R, t) about
 // the rotation centre o:
 //   w_e = 1 / h_e(pose) for springs that still face femoral cartilage, else 0
 //   K   = T [sum_moving w_e Khat_e] T^T + sum_fixed w_e Khat_e,   T = blockdiag(R, R)
@@ -19,6 +19,6 @@
 // pose_sums.hpp (the stiffness sums, the weights pass, the move between sets) and pose_loop.hpp
 // (the active-set iteration and pose_iterate).
 #pragma once
-#include "coxa/detail/pose_loop.hpp"
-#include "coxa/detail/pose_sums.hpp"
-#include "coxa/detail/pose_tables.hpp"
+#include "pose/pose_loop.hpp"
+#include "pose/pose_sums.hpp"
+#include "pose/pose_tables.hpp"

@@ -4,8 +4,8 @@
 #pragma once
 #include <cstdint>
 
-#include "coxa/detail/packed_sym6.hpp"
-#include "coxa/detail/pose_tables.hpp"
+#include "pose/packed_sym6.hpp"
+#include "pose/pose_tables.hpp"
 
 namespace coxa::detail {
 

@@ -1,3 +1,6 @@
+// The model types every stage shares: the side, the coverage angles, a fragment pose and the
+// joint model.
+//
 // The two-body joint model of the RBSM (physics.md section 1): the femur (fixed) and the
 // pelvis (6 DOF at its reference point), connected by springs on the joint-surface triangles.
 // All positions are in the hip frame (physics.md section 6): origin at the femoral head
@@ -12,7 +15,6 @@
 #include <string>
 #include <vector>
 
-#include "coxa/coverage.hpp"
 #include "coxa/pelvic_landmarks.hpp"
 
 namespace coxa {
@@ -20,6 +22,20 @@ namespace coxa {
 enum class Side { right, left };
 std::string to_string(Side side);
 Side side_from_string(const std::string& text);  // "left" | "right", else ConfigError
+
+// Femoral head coverage by the acetabulum, degrees and percent (definitions: coverage.hpp).
+struct Coverage {
+  double lce_deg = 0;
+  double ace_deg = 0;
+  double acetabular_index_deg = 0;
+  double head_coverage_pct = 0;
+};
+
+// A pose of the acetabular fragment (conventions and composition: osteotomy.hpp).
+struct Pose {
+  double anterior_deg = 0, lateral_deg = 0, axial_deg = 0;
+  Eigen::Vector3d translation_mm{0, 0, 0};
+};
 
 // The joint-surface triangles: the springs of the model.
 struct JointSurface {

@@ -7,9 +7,9 @@
 // area, B^T D B = A^T C A with C = R^T D R = ks I + (kn - ks) n n^T in global axes.
 // B^T D B is quadratic in r, so the 3-point edge-midpoint rule integrates it exactly.
 #pragma once
-#include "coxa/detail/hd.hpp"
-#include "coxa/detail/packed_sym6.hpp"
-#include "coxa/detail/vec3.hpp"
+#include "pose/hd.hpp"
+#include "pose/packed_sym6.hpp"
+#include "pose/vec3.hpp"
 
 namespace coxa::detail {
 

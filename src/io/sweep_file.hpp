@@ -1,4 +1,4 @@
-// The /sweep group of sweep.h5 (docs/interface.md "HDF5 layout"): its one writer and its one
+// The /sweep group of sweep.h5 (docs/hdf5-layout.md): its one writer and its one
 // reader, as model_file.hpp is for /model. The writer streams chunk by chunk as the sweep
 // runs, so memory stays bounded by one chunk (plus a few numbers per pose for the optimum):
 // datasets are created up front at their final (na, nl[, m]) shape and filled by hyperslabs
@@ -11,7 +11,7 @@
 
 #include "coxa/contact_solver.hpp"
 #include "coxa/coverage.hpp"
-#include "coxa/hdf5_file.hpp"
+#include "io/hdf5_file.hpp"
 #include "coxa/optimum.hpp"
 #include "coxa/sweep.hpp"
 
@@ -27,10 +27,11 @@ class SweepWriter {
   // Writes one chunk of the sweep (chunks must arrive in pose order, as run_sweep_cpu gives).
   void write_chunk(const SweepChunk& chunk);
 
-  // After the last chunk: /sweep/optimum, /sweep/baseline, /sweep/low_pressure_zone; returns
-  // the zone (na x nl, anterior-major).
-  std::vector<std::uint8_t> write_result(const SweepOptimum& optimum, const ContactResult& baseline,
-                    const Coverage& baseline_coverage, double zone_margin_pct);
+  // After the last chunk: /sweep/optimum, /sweep/baseline and the low-pressure zone (na x nl,
+  // anterior-major; the optimum's rules, coxa/optimum.hpp, decide it).
+  void write_result(const SweepOptimum& optimum, const ContactResult& baseline,
+                    const Coverage& baseline_coverage, const std::vector<std::uint8_t>& zone,
+                    double zone_margin_pct);
 
   std::size_t poses() const { return anterior_.size() * lateral_.size(); }
   std::size_t poses_written() const { return written_; }

@@ -5,7 +5,7 @@
 #pragma once
 #include <cstdint>
 
-#include "coxa/atomic_path.hpp"
+#include "io/atomic_path.hpp"
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -58,7 +58,7 @@ class File {
   void create_group(const std::string& group_path);   // with missing parents; ok if exists
 
   // Datasets. dims empty = scalar (data.size() must be 1). `units` ("" = none) is written as
-  // the string attribute "units" (architecture.md: every dataset has one; use "1" for
+  // the string attribute "units" (docs/architecture.md: every dataset has one; use "1" for
   // dimensionless and "" only for index arrays such as triangles).
   void write(const std::string& path, const std::vector<double>& data,
              const std::vector<hsize>& dims, const std::string& units, const Storage& = {});

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "coxa/detail/hd.hpp"
+#include "pose/hd.hpp"
 #include "coxa/solve_status.hpp"
 
 namespace coxa::detail {
