@@ -1,5 +1,5 @@
 // Where a GPU thread's work goes, measured on the CPU: the per-pose code a lockstep GPU thread
-// runs (include/coxa/detail/pose_loop.hpp, the steps of pose_iterate with the GPU's tile
+// runs (src/pose/pose_loop.hpp, the steps of pose_iterate with the GPU's tile
 // sizes) timed step by step on one core - the weights-and-assembly pass, the scan passes (the
 // one-scan decision and its rare second decision), the updates of the stiffness sums and the
 // pressures - as milliseconds per pose and shares of the whole. The GPU runs the same

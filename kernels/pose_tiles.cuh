@@ -1,5 +1,5 @@
-// The block-level machinery of the GPU's lockstep pose kernels, shared by the fused kernels
-// (sweep_device.cu) and the cuSOLVER path (sweep_cusolver.cu): each thread's pose, the triangle
+// The block-level machinery of the GPU's lockstep pose kernels (sweep_device.cu, the lockstep
+// kernel policies of kernel_policies.hpp): each thread's pose, the triangle
 // tables staged through shared memory in tiles that the block loads together, and one
 // active-set pass and the final pressures of a block's poses in lockstep. Device code only.
 #pragma once
