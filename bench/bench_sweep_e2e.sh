@@ -8,16 +8,20 @@
 #   BACKENDS  e.g. "cpu cuda"; POSES e.g. "10000 100000 1000000" (each a square grid, rounded)
 #   SIZE      phantom size: small | medium (default) | full
 #   EXTRA     passed to `coxa sweep` (e.g. --threads 16)
+# EDGE_MM=0.75 sets joint_surface.target_edge_mm for the model (default: the config's, 2 mm,
+# about 2,800 springs; 0.75 mm gives about 20,000, the GPU benchmarks' size).
 # Prints one JSON array on stdout: per run backend, device, springs, poses, wall_s,
 # poses_per_s, sweep_s (the command's own timing) and failed_poses. Exits 1 if a run fails.
 set -euo pipefail
 coxa=$1; work=$2; backends=$3; counts=$4; size=${5:-medium}
 shift $(( $# < 5 ? $# : 5 ))
 mkdir -p "$work"
-ct="$work/ct-lce10-$size.nii.gz"; model="$work/model-$size.h5"
+edge=${EDGE_MM:-}
+ct="$work/ct-lce10-$size.nii.gz"; model="$work/model-$size${edge:+-edge$edge}.h5"
 [ -f "$ct" ] || "$coxa" phantom --quiet --size "$size" --format nifti --lce 10 --out "$ct"
 [ -f "$model" ] && [ -f "$model.json" ] ||
-  "$coxa" prepare "$ct" --quiet --json --side right --out "$model" >"$model.json"
+  "$coxa" prepare "$ct" --quiet --json --side right ${edge:+--set joint_surface.target_edge_mm=$edge} \
+    --out "$model" >"$model.json"
 springs=$(sed -n 's/.*"springs": *\([0-9]*\).*/\1/p' "$model.json")
 field() { sed -n "s/.*\"$1\": *\"\{0,1\}\([^,\"}]*\)\"\{0,1\}.*/\1/p" <<<"$2"; }
 sep=""; echo "["
