@@ -60,8 +60,9 @@ int main(int argc, char** argv) {
       for (std::size_t at = 0; at <= list.size();) {
         const std::size_t comma = std::min(list.find(',', at), list.size());
         const std::string name = list.substr(at, comma - at);
-        const int p = name == "weights_probe" ? coxa::cuda::kWeightsProbe : coxa::cuda::policy_index(name);
-        if (p < 0 && p != coxa::cuda::kWeightsProbe) {
+        const bool probe = name == "weights_probe";
+        const int p = probe ? coxa::cuda::kWeightsProbe : coxa::cuda::policy_index(name);
+        if (!probe && p < 0) {  // a misspelt or empty name is an error, never the probe
           std::fprintf(stderr, "--policies: no kernel policy '%s' (kernels/kernel_policies.hpp)\n", name.c_str());
           return 2;
         }

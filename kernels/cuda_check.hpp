@@ -1,4 +1,4 @@
-// Every CUDA runtime and cuSOLVER call is checked: a failure throws BackendUnavailable naming
+// Every CUDA runtime call is checked: a failure throws BackendUnavailable naming
 // the call, the file and line and the library's error text.
 #pragma once
 #include <cuda_runtime.h>

@@ -16,7 +16,7 @@ namespace coxa::cuda {
 inline constexpr int kPoseDoubles = 12;
 // kWeightsProbe (in place of a policy index) times the tiled weights pass alone, for the
 // benchmark: its totals are not answers.
-inline constexpr int kWeightsProbe = -1;
+inline constexpr int kWeightsProbe = -2;  // not -1: policy_index says "no such policy" with that
 
 class DeviceSweep {
  public:

@@ -24,7 +24,7 @@ class SweepWriter {
   SweepWriter(h5::File& file, std::vector<double> anterior_deg, std::vector<double> lateral_deg,
               std::size_t triangles, bool fields);
 
-  // Writes one chunk of the sweep (chunks must arrive in pose order, as run_sweep_cpu gives).
+  // Writes one chunk of the sweep (chunks must arrive in pose order, as the pose driver, Backend::sweep, gives).
   void write_chunk(const SweepChunk& chunk);
 
   // After the last chunk: /sweep/optimum, /sweep/baseline and the low-pressure zone (na x nl,

@@ -14,7 +14,8 @@ namespace coxa {
 enum class CpuAssembly { batched, fused };
 
 // Solves `poses` on the calling thread; outcomes are filled in and, when fields is non-null
-// (poses.size() x model triangles, zeroed), each pose's pressure map.
+// (poses.size() x model triangles, zeroed), each pose's pressure map. A failed pose's totals are
+// left as the loop ends them (zeros); the sweep driver gives it its NaN.
 void solve_poses_cpu(const SweepTables& tables, CpuAssembly assembly,
                      const std::vector<Pose>& poses, std::vector<PoseOutcome>& outcomes,
                      float* fields);

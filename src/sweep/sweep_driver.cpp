@@ -60,7 +60,10 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
   if (!req.model) throw ConfigError("sweep: no model");
   check_formulation(req.formulation);
   const std::size_t total = pose_count(req);
-  if (total == 0) return;
+  if (total == 0) {
+    pose_solver(req, 1);  // an empty grid still builds the tables, so bad parameters still throw
+    return;
+  }
   const std::size_t chunk = std::max<std::size_t>(1, chunk_poses(req));
   const std::size_t m = req.model->surface.size();
   const int threads = host_threads();

@@ -258,6 +258,17 @@ TEST(Sweep, SameSweepTwiceIsIdentical) {
   EXPECT_GT(field_peak, 0.0);
 }
 
+// An empty grid solves nothing, but it still builds the tables, so invalid parameters are
+// refused as for any grid (the pose driver hands a backend no empty chunk).
+TEST(Sweep, EmptyGridConsumesNothingAndStillRefusesInvalidParameters) {
+  SweepRequest r = cap_request({}, {0.0});
+  std::size_t chunks = 0;
+  EXPECT_NO_THROW(run_sweep_cpu(r, [&](const SweepChunk&) { ++chunks; }));
+  EXPECT_EQ(chunks, 0u);
+  r.params.youngs_modulus_mpa = -1.0;
+  EXPECT_THROW(run_sweep_cpu(r, [](const SweepChunk&) {}), ConfigError);
+}
+
 // (e) 10,000 poses in chunks of 512: every pose arrives once, in order, in chunks no larger
 // than asked, and memory does not grow with the grid; the CLI's file holds all of them.
 TEST(Sweep, TenThousandPosesInBoundedMemory) {
