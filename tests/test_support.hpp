@@ -96,4 +96,22 @@ inline std::vector<double> normal_gaps(const JointModel& model, const ContactRes
   return d;
 }
 
+// `model` stretched by `factor` along x (the hip frame's lateral axis): an ellipsoidal socket
+// whose normals no longer meet in one point, so a load off its axis makes later active-set
+// passes bring back springs the first one released. Areas and normals follow the new shape.
+inline JointModel stretched_along_x(JointModel model, double factor) {
+  for (auto& v : model.surface.vertices_mm) v.x() *= factor;
+  for (std::size_t e = 0; e < model.surface.size(); ++e) {
+    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
+                          c = model.surface.vertex(e, 2);
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    model.surface.area_mm2[e] = 0.5 * n.norm();
+    n.normalize();
+    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
+    model.surface.normal[e] = n;
+  }
+  model.validate();
+  return model;
+}
+
 }  // namespace coxa::test

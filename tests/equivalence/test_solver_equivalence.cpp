@@ -27,25 +27,12 @@ namespace {
 // K_e(kn/h), moved sums against sums rebuilt from scratch, b . U against n . (u + theta x r)).
 constexpr double kRel = 1e-9;
 
+// The analytic socket, stretched along x unless stretch_x is 1 (test::stretched_along_x).
 JointModel socket_model(int rings, double stretch_x) {
   AnalyticHip hip;
   hip.rings = rings;
   JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
-  if (stretch_x == 1.0) return model;
-  // Stretched: an ellipsoidal socket whose normals no longer meet in one point, so a load
-  // off its axis makes later passes bring back springs the first one released.
-  for (auto& v : model.surface.vertices_mm) v.x() *= stretch_x;
-  for (std::size_t e = 0; e < model.surface.size(); ++e) {
-    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
-                          c = model.surface.vertex(e, 2);
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    model.surface.area_mm2[e] = 0.5 * n.norm();
-    n.normalize();
-    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
-    model.surface.normal[e] = n;
-  }
-  model.validate();
-  return model;
+  return stretch_x == 1.0 ? model : test::stretched_along_x(std::move(model), stretch_x);
 }
 
 double max_abs(const std::vector<double>& v) {

@@ -22,21 +22,7 @@ JointModel demo_model(int rings = 24) {
 }
 
 // The demo socket stretched 15 % laterally: its normals no longer meet in one point.
-JointModel ellipsoidal_socket(int rings) {
-  JointModel model = demo_model(rings);
-  for (auto& v : model.surface.vertices_mm) v.x() *= 1.15;
-  for (std::size_t e = 0; e < model.surface.size(); ++e) {
-    const Eigen::Vector3d a = model.surface.vertex(e, 0), b = model.surface.vertex(e, 1),
-                          c = model.surface.vertex(e, 2);
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    model.surface.area_mm2[e] = 0.5 * n.norm();
-    n.normalize();
-    if (n.dot(-(a + b + c) / 3.0) < 0) n = -n;
-    model.surface.normal[e] = n;
-  }
-  model.validate();
-  return model;
-}
+JointModel ellipsoidal_socket(int rings) { return test::stretched_along_x(demo_model(rings), 1.15); }
 
 MechanicsParams seed_params(const JointModel& model, SpringModel springs = SpringModel::kawai,
                             PelvisDofs dofs = PelvisDofs::all) {
