@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "coxa/mesh.hpp"
 #include "coxa/pelvic_landmarks.hpp"
 
 namespace coxa {
@@ -43,7 +44,12 @@ struct JointSurface {
   std::vector<std::array<std::int32_t, 3>> triangles;  // vertex indices
   std::vector<Eigen::Vector3d> normal;  // unit spring normal, pointing toward the femoral head
   std::vector<double> area_mm2;
-  std::vector<double> thickness_mm;  // joint-space thickness h (cartilage layers), > 0
+  std::vector<double> thickness_mm;  // spring length h, bone to bone (both cartilage layers plus the joint space), > 0
+  // The articular gap g at the unmoved pose (models from cartilage-layer meshes): the distance
+  // from the acetabular layer's articular surface to the femoral one along the spring, < 0
+  // where the layers overlap. Empty: not measured (CT and bone-surface models). Used only when
+  // contact.initial_gap = "articular" (p = k max(0, delta_n - g)); docs/physics.md.
+  std::vector<double> initial_gap_mm;
 
   std::size_t size() const { return triangles.size(); }
   Eigen::Vector3d vertex(std::size_t tri, int corner) const {
@@ -75,6 +81,14 @@ struct JointModel {
   std::optional<Eigen::Vector3d> acetabulum_center_mm;
   double acetabulum_radius_mm = 0;
   std::optional<Coverage> coverage;
+  // From meshes only. mesh_kind: "cartilage" (closed cartilage layers) or "bone" (subchondral
+  // bone surfaces); empty for a CT model. pelvis_surface_mm: the acetabulum (or whole pelvis)
+  // mesh in the hip frame, from which coverage is measured and the osteotomy cuts the fragment
+  // (empty for a CT model, whose label volume plays that part). acetabular_opening: unit axis
+  // out of the socket (hip frame) from the spring surface's rim, which the frame checks use.
+  std::string mesh_kind;
+  TriangleMesh pelvis_surface_mm;
+  std::optional<Eigen::Vector3d> acetabular_opening;
 
   // Throws InputError if the model is inconsistent: array sizes differ, an index is out of
   // range, a value is not finite, an area is <= 0 or differs from the vertices' by more than

@@ -106,6 +106,9 @@ void read_surface(const h5::File& file, JointSurface& s) {
   // Optional: a model without measured thickness uses material.fallback_thickness_mm.
   if (file.exists(g + "thickness_mm"))
     s.thickness_mm = read_f64(file, g + "thickness_mm", {m}, m_text).data;
+  // Optional: only models from cartilage-layer meshes carry the articular gap.
+  if (file.exists(g + "initial_gap_mm"))
+    s.initial_gap_mm = read_f64(file, g + "initial_gap_mm", {m}, m_text).data;
   // Index ranges are checked by JointModel::validate(), which read_model runs last.
   s.triangles.resize(m);
   for (std::size_t t = 0; t < m; ++t)
@@ -139,6 +142,8 @@ void write_model(h5::File& file, const JointModel& model) {
   file.write(g + "area_mm2", s.area_mm2, {static_cast<hsize>(s.area_mm2.size())}, "mm^2");
   if (!s.thickness_mm.empty())
     file.write(g + "thickness_mm", s.thickness_mm, {static_cast<hsize>(s.thickness_mm.size())}, "mm");
+  if (!s.initial_gap_mm.empty())
+    file.write(g + "initial_gap_mm", s.initial_gap_mm, {static_cast<hsize>(s.initial_gap_mm.size())}, "mm");
   file.write("/model/head_center_mm", to_vector(model.head_center_mm), {3}, "mm");
   file.write_scalar("/model/head_radius_mm", model.head_radius_mm, "mm");
   file.write("/model/pelvis_reference_mm", to_vector(model.pelvis_reference_mm), {3}, "mm");
@@ -171,6 +176,18 @@ void write_model(h5::File& file, const JointModel& model) {
     file.write_scalar("/model/coverage/acetabular_index_deg", c.acetabular_index_deg, "deg");
     file.write_scalar("/model/coverage/head_coverage_pct", c.head_coverage_pct, "%");
   }
+  if (!model.mesh_kind.empty()) file.set_attr("/model", "mesh_kind", model.mesh_kind);
+  if (model.pelvis_surface_mm.triangle_count() > 0) {
+    const TriangleMesh& p = model.pelvis_surface_mm;
+    std::vector<std::int32_t> tri;
+    tri.reserve(p.triangle_count() * 3);
+    for (const auto& t : p.triangles) tri.insert(tri.end(), t.begin(), t.end());
+    file.write("/model/pelvis_surface/vertices", flatten(p.vertices_mm),
+               {static_cast<hsize>(p.vertex_count()), 3}, "mm");
+    file.write("/model/pelvis_surface/triangles", tri, {static_cast<hsize>(p.triangle_count()), 3}, "");
+  }
+  if (model.acetabular_opening)
+    file.write("/model/acetabular_opening", to_vector(*model.acetabular_opening), {3}, "1");
 }
 
 JointModel read_model(const h5::File& file) {
@@ -225,6 +242,19 @@ JointModel read_model(const h5::File& file) {
     c.head_coverage_pct = file.read_scalar_f64("/model/coverage/head_coverage_pct");
     model.coverage = c;
   }
+  if (auto v = file.attr_string("/model", "mesh_kind")) model.mesh_kind = *v;
+  if (file.exists("/model/pelvis_surface")) {
+    const std::string p = "/model/pelvis_surface/";
+    model.pelvis_surface_mm.vertices_mm = unflatten(read_f64(file, p + "vertices", {any_length, 3}).data);
+    require(file, p + "triangles");
+    const h5::Array<std::int32_t> tri = file.read_i32(p + "triangles");
+    check_shape(file, p + "triangles", tri.dims, {any_length, 3}, "triangles");
+    model.pelvis_surface_mm.triangles.resize(tri.dims[0]);
+    for (std::size_t t = 0; t < tri.dims[0]; ++t)
+      for (int c = 0; c < 3; ++c) model.pelvis_surface_mm.triangles[t][c] = tri.data[3 * t + c];
+  }
+  if (file.exists("/model/acetabular_opening"))
+    model.acetabular_opening = read_vec3(file, "/model/acetabular_opening");
 
   try {
     model.validate();

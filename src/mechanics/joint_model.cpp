@@ -40,6 +40,10 @@ void JointModel::validate() const {
     fail(fmt::format("per-triangle arrays differ in length: {} triangles, {} normals, {} areas, "
                      "{} thicknesses; expected all equal",
                      m, s.normal.size(), s.area_mm2.size(), s.thickness_mm.size()));
+  if (!s.initial_gap_mm.empty() && (s.initial_gap_mm.size() != m || s.thickness_mm.size() != m))
+    fail(fmt::format("{} initial gaps for {} triangles with {} thicknesses; expected one gap per "
+                     "triangle, and measured thicknesses",
+                     s.initial_gap_mm.size(), m, s.thickness_mm.size()));
   for (std::size_t v = 0; v < s.vertices_mm.size(); ++v)
     if (!finite(s.vertices_mm[v])) fail(fmt::format("vertex {} is not finite", v));
   const auto nv = static_cast<std::int64_t>(s.vertices_mm.size());
@@ -57,6 +61,11 @@ void JointModel::validate() const {
     if (!s.thickness_mm.empty() && (!(s.thickness_mm[t] > 0.0) || !std::isfinite(s.thickness_mm[t])))
       fail(fmt::format("triangle {} has thickness {} mm; expected a finite value > 0", t,
                        s.thickness_mm[t]));
+    // The gap is at most the spring length: the cartilage (h - g) is never negative.
+    if (!s.initial_gap_mm.empty() &&
+        (!std::isfinite(s.initial_gap_mm[t]) || !(s.initial_gap_mm[t] <= s.thickness_mm[t])))
+      fail(fmt::format("triangle {} has initial gap {} mm with thickness {} mm; expected a finite "
+                       "gap no larger than the thickness", t, s.initial_gap_mm[t], s.thickness_mm[t]));
     if (!finite(s.normal[t]) || std::abs(s.normal[t].norm() - 1.0) > 1e-9)
       fail(fmt::format("triangle {} normal has length {}; expected 1", t, s.normal[t].norm()));
   }
@@ -65,6 +74,19 @@ void JointModel::validate() const {
   if (!(head_radius_mm >= 0.0) || !std::isfinite(head_radius_mm))
     fail(fmt::format("head radius {} mm; expected a finite value >= 0", head_radius_mm));
   if (!hip_to_patient.allFinite()) fail("hip_frame is not finite");
+  if (!mesh_kind.empty() && mesh_kind != "cartilage" && mesh_kind != "bone")
+    fail("mesh kind \"" + mesh_kind + "\"; expected \"cartilage\", \"bone\" or none");
+  const auto np = static_cast<std::int64_t>(pelvis_surface_mm.vertex_count());
+  for (const auto& v : pelvis_surface_mm.vertices_mm)
+    if (!finite(v)) fail("a pelvis surface vertex is not finite");
+  for (std::size_t t = 0; t < pelvis_surface_mm.triangle_count(); ++t)
+    for (int c = 0; c < 3; ++c)
+      if (pelvis_surface_mm.triangles[t][c] < 0 || pelvis_surface_mm.triangles[t][c] >= np)
+        fail(fmt::format("pelvis surface triangle {} refers to vertex {}; expected 0..{}", t,
+                         pelvis_surface_mm.triangles[t][c], np - 1));
+  if (acetabular_opening && (!finite(*acetabular_opening) ||
+                             std::abs(acetabular_opening->norm() - 1.0) > 1e-9))
+    fail("the acetabular opening axis is not a unit vector");
 }
 
 }  // namespace coxa
