@@ -23,15 +23,14 @@ inline constexpr double thick_slice_mm = 3.0;
 struct ModelQuality {
   std::int64_t pelvis_voxels = 0, femur_voxels = 0;
   double head_radius_mm = 0, head_fit_rms_mm = 0;
-  // Joint-space (spring) thickness percentiles over the joint surface's triangles, by area:
-  // 5th, 25th, 50th, 75th, 95th.
+  // Joint-space (spring) thickness percentiles over the joint surface's triangles, by area,
+  // at spring_length_percentiles (spring_lengths.hpp).
   std::array<double, 5> joint_space_mm{};
   std::string segmentation_method;  // "coxa" | "external_labels"
   std::string split_method;         // coxa: "components" | "graph_cut"; else empty
   std::string frame_source;         // the model's hip frame
   std::vector<std::string> warnings;
 };
-inline constexpr std::array<int, 5> joint_space_percentiles{5, 25, 50, 75, 95};
 
 ModelQuality assess_model(const JointModel& model, const LabelVolume& labels,
                           const CtPrepareReport& report, const std::string& segmentation_method,

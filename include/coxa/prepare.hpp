@@ -16,6 +16,15 @@ namespace coxa {
 enum class MeshFrame { lps, ras };
 MeshFrame mesh_frame_from_string(const std::string& text);
 
+// What the meshes are (docs/physics.md, "Models from meshes"). cartilage: closed cartilage
+// layers (bone side, articular side and rim), as MRI-based segmentations give; the spring runs
+// from the acetabular layer's bone side to the femoral layer's bone side. bone: subchondral
+// bone surfaces (a pelvis or acetabulum and a femur or femoral head), as CT segmentations give;
+// the spring is the bone-to-bone distance.
+enum class MeshKind { cartilage, bone };
+MeshKind mesh_kind_from_string(const std::string& text);  // "cartilage" | "bone", else ConfigError
+std::string to_string(MeshKind kind);
+
 struct HeadSphere {
   Eigen::Vector3d center_mm;  // in the mesh frame
   double radius_mm;
@@ -27,6 +36,7 @@ struct MeshPrepareInput {
   std::optional<HeadSphere> head_sphere;    // ... or a sphere
   Side side = Side::right;
   MeshFrame frame = MeshFrame::lps;
+  MeshKind kind = MeshKind::bone;           // a single surface per bone (the analytic hip's)
   std::string description;                  // file names, for provenance
 };
 
@@ -36,18 +46,29 @@ struct PrepareReport {
   std::size_t hidden_from_head = 0;    // on the far side of a shell (bone side)
   std::size_t oblique = 0;             // normal too far from the direction to the head centre
   std::size_t no_head_below = 0;       // no femoral head surface along the normal
-  std::size_t gap_out_of_range = 0;    // gap <= 0 or > max_gap_mm
+  std::size_t gap_out_of_range = 0;    // bone: h <= 0 or > max_gap_mm; cartilage: the
+                                       // articular gap > max_gap_mm, or an overlap deeper than
+                                       // the acetabular layer
+  std::size_t no_bone_side = 0;        // cartilage: no acetabular bone side behind the triangle
   std::size_t springs = 0;             // triangles kept as springs
   double head_fit_rms_mm = 0;
   double thickness_min_mm = 0, thickness_median_mm = 0, thickness_max_mm = 0;
-  double opening_lateral_component = 0;  // mean spring normal . lateral axis (> 0 expected)
+  // cartilage: medians of the articular gap g (< 0: overlap) and of each layer's thickness.
+  double gap_median_mm = 0, acetabular_layer_median_mm = 0, femoral_layer_median_mm = 0;
+  double overlap_area_pct = 0;         // cartilage: share of the spring area where g < 0
+  double inclination_deg = 0, anteversion_deg = 0;  // radiographic, of the opening axis
 };
 
 // Turns the acetabular surface into springs: keeps the side facing the femoral head (a closed
 // cartilage shell's articular side), orients each normal toward the head whatever the file's
-// winding, measures each triangle's thickness as its gap to the femoral head along that
-// normal, and expresses everything in the hip frame (physics.md section 6). Throws InputError
-// (exit 3) if no triangle survives or the inputs are implausible.
+// winding, measures each spring's length h bone to bone along that normal (bone: the gap to the
+// femoral surface; cartilage: acetabular layer + articular gap + femoral layer, the gap kept in
+// initial_gap_mm), and expresses everything in the hip frame (physics.md section 6). The
+// acetabular mesh is kept in the model (pelvis_surface_mm, within pelvis_surface_radius_mm of
+// the head) for coverage and the osteotomy. Throws InputError (exit 3) if no triangle survives,
+// the inputs are implausible, or the anatomy contradicts --side and --mesh-frame (the socket
+// must open laterally and inferiorly, the head lie lateral of the fossa).
+inline constexpr double pelvis_surface_radius_mm = 80.0;
 JointModel prepare_from_meshes(const MeshPrepareInput& input, const JointSurfaceConfig& config,
                                PrepareReport* report = nullptr);
 

@@ -21,6 +21,7 @@ struct PrepareOptions {
   std::string input;  // a CT: DICOM folder, .nii/.nii.gz, .mha/.mhd
   std::string series;
   std::string acetabulum, femoral_head, head_sphere, out, side = "right", mesh_frame = "lps";
+  std::string mesh_kind;
   std::string labels;                      // an external segmentation of the CT
   std::vector<std::string> label_options;  // --label BONE=VALUE
 };
@@ -30,7 +31,8 @@ int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
     if (!o.labels.empty() || !o.label_options.empty())
       throw ConfigError("prepare: --labels and --label give the segmentation of a CT; expected a "
                         "CT (INPUT) with them");
-    pipeline::MeshPrepareRequest rq{o.acetabulum, o.femoral_head, o.head_sphere, o.side, o.mesh_frame, o.out};
+    pipeline::MeshPrepareRequest rq{o.acetabulum, o.femoral_head, o.head_sphere, o.side,
+                                    o.mesh_frame, o.out, o.mesh_kind};
     print_json(g, pipeline::prepare_mesh(rq, resolve_config(g)).text());
     return 0;
   }
@@ -50,7 +52,9 @@ void register_prepare(CLI::App& app, GlobalOptions& global, std::function<int()>
       "prepare", "Build a joint model (model.h5) from a CT or from segmented surfaces\n"
                  "  coxa prepare ct-folder/ --side right --out model.h5\n"
                  "  coxa prepare ct.nii.gz --labels segmentation.nii.gz --side left --out model.h5\n"
-                 "  coxa prepare --acetabulum acetabulum.stl --head-sphere 0,0,0,22.5 --out model.h5");
+                 "  coxa prepare --acetabulum acetabular_cartilage.stl --femoral-head femoral_cartilage.stl \\\n"
+                 "      --mesh-kind cartilage --mesh-frame ras --out model.h5\n"
+                 "  coxa prepare --acetabulum pelvis.stl --femoral-head femur.stl --mesh-kind bone --out model.h5");
   cmd->add_option("input", o->input,
                   "CT: a DICOM series folder, .nii/.nii.gz or .mha/.mhd (else give surfaces)")
       ->check(CLI::ExistingPath);
@@ -66,10 +70,18 @@ void register_prepare(CLI::App& app, GlobalOptions& global, std::function<int()>
                   "a label number or a segment name, e.g. --label femur=76 --label pelvis=78")
       ->expected(1)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
-  cmd->add_option("--acetabulum", o->acetabulum, "Acetabular surface (STL, PLY, OBJ), mm")
+  cmd->add_option("--acetabulum", o->acetabulum,
+                  "Acetabular surface (STL, PLY, OBJ), mm: the acetabular cartilage layer, or the "
+                  "pelvis (or acetabulum) bone surface")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--femoral-head", o->femoral_head, "Femoral head surface (STL, PLY, OBJ), mm")
+  cmd->add_option("--femoral-head", o->femoral_head,
+                  "Femoral surface (STL, PLY, OBJ), mm: the femoral head cartilage layer, or the "
+                  "femur (or femoral head) bone surface")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--mesh-kind", o->mesh_kind,
+                  "What the surfaces are (required with --acetabulum): cartilage (closed "
+                  "cartilage layers) | bone (subchondral bone surfaces)")
+      ->check(CLI::IsMember({"cartilage", "bone"}));
   cmd->add_option("--head-sphere", o->head_sphere, "Femoral head as a sphere X,Y,Z,R (mm)");
   cmd->add_option("--side", o->side, "Which hip: left | right")->check(CLI::IsMember({"left", "right"}));
   cmd->add_option("--mesh-frame", o->mesh_frame,

@@ -3,30 +3,9 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <numeric>
+#include "coxa/spring_lengths.hpp"
 
 namespace coxa {
-
-namespace {
-
-// The p-th percentile of `values` weighted by `weights` (the smallest value below which at
-// least p % of the weight lies).
-double weighted_percentile(const std::vector<double>& values, const std::vector<double>& weights,
-                           double p) {
-  std::vector<std::size_t> order(values.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
-  const double total = std::accumulate(weights.begin(), weights.end(), 0.0);
-  double below = 0;
-  for (std::size_t i : order) {
-    below += weights[i];
-    if (below >= 0.01 * p * total) return values[i];
-  }
-  return values.empty() ? 0.0 : values[order.back()];
-}
-
-}  // namespace
 
 ModelQuality assess_model(const JointModel& model, const LabelVolume& labels,
                           const CtPrepareReport& report, const std::string& segmentation_method,
@@ -39,8 +18,8 @@ ModelQuality assess_model(const JointModel& model, const LabelVolume& labels,
   q.head_radius_mm = model.head_radius_mm;
   q.head_fit_rms_mm = report.head_fit_rms_mm;
   const JointSurface& s = model.surface;
-  for (std::size_t i = 0; i < joint_space_percentiles.size(); ++i)
-    q.joint_space_mm[i] = weighted_percentile(s.thickness_mm, s.area_mm2, joint_space_percentiles[i]);
+  for (std::size_t i = 0; i < spring_length_percentiles.size(); ++i)
+    q.joint_space_mm[i] = weighted_percentile(s.thickness_mm, s.area_mm2, spring_length_percentiles[i]);
   q.segmentation_method = segmentation_method;
   q.split_method = split_method;
   q.frame_source = model.frame_source;

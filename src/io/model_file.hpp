@@ -6,6 +6,7 @@
 #include "coxa/contact_solver.hpp"
 #include "io/hdf5_file.hpp"
 #include "coxa/model_types.hpp"
+#include "coxa/spring_lengths.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa {
@@ -73,4 +74,6 @@ struct ModelQuality;
 // The quality report as /model/quality (docs/hdf5-layout.md): the voxel counts, the head fit,
 // the joint-space percentiles, the methods, the frame, and the warnings (one string each).
 void write_model_quality(h5::File& file, const ModelQuality& quality);
+// /model/spring_lengths: the spring-length percentiles and the floor's share (spring_lengths.hpp).
+void write_spring_lengths(h5::File& file, const SpringLengthSummary& lengths);
 }  // namespace coxa

@@ -1,4 +1,5 @@
-// /model/quality: the prepare step's quality report (model_quality.hpp) in model.h5.
+// /model/quality and /model/spring_lengths: what the prepare step found (model_quality.hpp,
+// spring_lengths.hpp), in model.h5.
 #include "io/hdf5_file.hpp"
 #include "io/model_file.hpp"
 #include "coxa/model_quality.hpp"
@@ -20,6 +21,17 @@ void write_model_quality(h5::File& file, const ModelQuality& q) {
              {q.joint_space_mm.size()}, "mm");
   file.set_attr(g + "/joint_space_percentiles_mm", "percentiles", std::string("5,25,50,75,95"));
   file.write_strings(g + "/warnings", q.warnings);
+}
+
+void write_spring_lengths(h5::File& file, const SpringLengthSummary& s) {
+  const std::string g = "/model/spring_lengths";
+  file.create_group(g);
+  file.write(g + "/percentiles_mm", std::vector<double>(s.percentile_mm.begin(), s.percentile_mm.end()),
+             {s.percentile_mm.size()}, "mm");
+  file.set_attr(g + "/percentiles_mm", "percentiles", std::string("5,25,50,75,95"));
+  file.write_scalar(g + "/floor_mm", s.floor_mm, "mm");
+  file.set_attr(g, "springs_on_floor", static_cast<std::int64_t>(s.springs_on_floor));
+  file.write_scalar(g + "/area_on_floor_pct", s.area_on_floor_pct, "%");
 }
 
 }  // namespace coxa

@@ -16,6 +16,7 @@
 #include "io/hdf5_file.hpp"
 #include "io/model_file.hpp"
 #include "coxa/model_quality.hpp"
+#include "pipeline/spring_lengths_json.hpp"
 
 namespace coxa::pipeline {
 
@@ -57,7 +58,7 @@ JsonObject landmarks_json(const PelvicLandmarks& l) {
 JsonObject quality_json(const ModelQuality& q) {
   JsonObject spaces;
   for (std::size_t i = 0; i < q.joint_space_mm.size(); ++i)
-    spaces.num("p" + std::to_string(joint_space_percentiles[i]), q.joint_space_mm[i]);
+    spaces.num("p" + std::to_string(spring_length_percentiles[i]), q.joint_space_mm[i]);
   JsonObject j;
   j.integer("pelvis_voxels", q.pelvis_voxels)
       .integer("femur_voxels", q.femur_voxels)
@@ -113,6 +114,9 @@ JsonObject prepare_ct(const CtPrepareRequest& req, const Config& config) {
   const ModelQuality quality = assess_model(model, labels, report, segmentation.provenance.method,
                                             segmentation.provenance.split_method);
   for (const auto& w : quality.warnings) spdlog::warn("{}", w);
+  const SpringLengthSummary lengths =
+      summarize_spring_lengths(model.surface, config.material.min_thickness_mm);
+  if (lengths.warning) spdlog::warn("{}", *lengths.warning);
 
   h5::AtomicPath target(req.out);
   {
@@ -122,6 +126,7 @@ JsonObject prepare_ct(const CtPrepareRequest& req, const Config& config) {
     write_labels(file, labels);
     write_segmentation_provenance(file, segmentation.provenance);
     write_model_quality(file, quality);
+    write_spring_lengths(file, lengths);
     file.close();
   }
   target.commit();
@@ -144,7 +149,8 @@ JsonObject prepare_ct(const CtPrepareRequest& req, const Config& config) {
       .str("side", to_string(model.side))
       .str("frame_source", model.frame_source)
       .object("segmentation", segmentation.json)
-      .object("quality", quality_json(quality));
+      .object("quality", quality_json(quality))
+      .object("spring_lengths", spring_lengths_json(lengths));
   if (model.pelvic_landmarks)
     j.object("pelvic_landmarks", landmarks_json(*model.pelvic_landmarks)).null("frame_fallback_reason");
   else

@@ -13,6 +13,8 @@
 #include "io/hdf5_file.hpp"
 #include "io/model_file.hpp"
 #include "coxa/prepare.hpp"
+#include "coxa/spring_lengths.hpp"
+#include "pipeline/spring_lengths_json.hpp"
 
 namespace coxa::pipeline {
 
@@ -44,6 +46,13 @@ JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
   MeshPrepareInput input;
   input.side = side_from_string(o.side);
   input.frame = mesh_frame_from_string(o.mesh_frame);
+  // No default: cartilage layers taken for bone surfaces give the articular gap as the spring
+  // length (too stiff, and on the floor where the layers overlap), so the user says which.
+  if (o.mesh_kind.empty())
+    throw ConfigError("prepare: say what the meshes are with --mesh-kind cartilage (closed "
+                      "cartilage layers, as MRI-based segmentations give) or --mesh-kind bone "
+                      "(subchondral bone surfaces: pelvis and femur from a CT segmentation)");
+  input.kind = mesh_kind_from_string(o.mesh_kind);
   if (o.femoral_head.empty() == o.head_sphere.empty())
     throw ConfigError("prepare: give exactly one of --femoral-head MESH or --head-sphere X,Y,Z,R");
   if (o.acetabulum.empty())
@@ -62,17 +71,30 @@ JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
   PrepareReport report;
   const JointModel model = prepare_from_meshes(input, config.joint_surface, &report);
   spdlog::info("{} of {} acetabular triangles are springs ({} hidden from the head, {} oblique, "
-               "{} without head below, {} gap out of range)",
+               "{} without head below, {} gap out of range, {} without a bone side)",
                report.springs, report.input_triangles, report.hidden_from_head, report.oblique,
-               report.no_head_below, report.gap_out_of_range);
-  spdlog::info("femoral head radius {:.2f} mm; thickness min/median/max {:.2f}/{:.2f}/{:.2f} mm",
-               model.head_radius_mm, report.thickness_min_mm, report.thickness_median_mm,
-               report.thickness_max_mm);
+               report.no_head_below, report.gap_out_of_range, report.no_bone_side);
+  const SpringLengthSummary lengths =
+      summarize_spring_lengths(model.surface, config.material.min_thickness_mm);
+  spdlog::info("femoral head radius {:.2f} mm (fit rms {:.2f} mm); spring length (bone to bone) "
+               "p5/p50/p95 {:.2f}/{:.2f}/{:.2f} mm, {:.1f} % of the area on the {:g} mm floor",
+               model.head_radius_mm, report.head_fit_rms_mm, lengths.percentile_mm[0],
+               lengths.percentile_mm[2], lengths.percentile_mm[4], lengths.area_on_floor_pct,
+               lengths.floor_mm);
+  if (input.kind == MeshKind::cartilage)
+    spdlog::info("cartilage layers: acetabular {:.2f} mm, femoral {:.2f} mm, articular gap {:.2f} mm "
+                 "(medians); the layers overlap over {:.1f} % of the area",
+                 report.acetabular_layer_median_mm, report.femoral_layer_median_mm,
+                 report.gap_median_mm, report.overlap_area_pct);
+  spdlog::info("acetabular opening: radiographic inclination {:.1f} deg, anteversion {:.1f} deg",
+               report.inclination_deg, report.anteversion_deg);
+  if (lengths.warning) spdlog::warn("{}", *lengths.warning);
   h5::AtomicPath target(o.out);
   {
     h5::File file = h5::File::create(target.temp());
     write_provenance(file, FileProvenance{to_toml(config), "cpu", "cpu", "prepare"});
     write_model(file, model);
+    write_spring_lengths(file, lengths);
     file.close();
   }
   target.commit();
@@ -83,12 +105,25 @@ JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
       .integer("springs", static_cast<long long>(report.springs))
       .array("head_center_patient_mm", {c.x(), c.y(), c.z()})
       .num("head_radius_mm", model.head_radius_mm)
+      .num("head_fit_rms_mm", report.head_fit_rms_mm)
+      .str("mesh_kind", model.mesh_kind)
       .num("thickness_median_mm", report.thickness_median_mm)
       .num("thickness_min_mm", report.thickness_min_mm)
       .num("thickness_max_mm", report.thickness_max_mm)
+      .object("spring_lengths", spring_lengths_json(lengths))
+      .num("inclination_deg", report.inclination_deg)
+      .num("anteversion_deg", report.anteversion_deg)
       .str("side", to_string(model.side))
       .str("frame_source", model.frame_source)
       .str("frame_fallback_reason", model.frame_fallback_reason);
+  if (input.kind == MeshKind::cartilage) {
+    JsonObject layers;
+    layers.num("gap_median_mm", report.gap_median_mm)
+        .num("acetabular_layer_median_mm", report.acetabular_layer_median_mm)
+        .num("femoral_layer_median_mm", report.femoral_layer_median_mm)
+        .num("overlap_area_pct", report.overlap_area_pct);
+    j.object("cartilage_layers", layers);
+  }
   spdlog::info("wrote {}", o.out);
   return j;
 }

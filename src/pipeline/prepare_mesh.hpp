@@ -13,6 +13,7 @@ struct MeshPrepareRequest {
   std::string acetabulum, femoral_head;  // mesh files (STL, PLY, OBJ)
   std::string head_sphere;               // "X,Y,Z,R" in mm, instead of femoral_head
   std::string side = "right", mesh_frame = "lps", out;
+  std::string mesh_kind;                 // "cartilage" | "bone"; required (no default guess)
 };
 
 // Writes the model; returns the summary that `--json` prints. Throws ConfigError for a

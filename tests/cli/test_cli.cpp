@@ -30,7 +30,7 @@ Fixture hemisphere_fixture(const std::string& name) {
 }
 
 std::string prepare_args(const fs::path& mesh, const fs::path& out) {
-  return "prepare --acetabulum " + mesh.string() + " --head-sphere 0,0,0,21 --out " + out.string();
+  return "prepare --acetabulum " + mesh.string() + " --head-sphere 0,0,0,21 --mesh-kind bone --out " + out.string();
 }
 
 // The demo runs the seed's study and prints what the seed reports.
@@ -88,7 +88,7 @@ TEST(Cli, MeshThatMissesTheHeadExitsThree) {
   const auto out = f.dir / "model.h5";
   // The head far away from the socket: no triangle has the head within max_gap_mm.
   EXPECT_EQ(test::run_coxa("prepare --acetabulum " + f.stl.string() +
-                           " --head-sphere 200,0,0,21 --out " + out.string()),
+                           " --head-sphere 200,0,0,21 --mesh-kind bone --out " + out.string()),
             3);
   EXPECT_FALSE(fs::exists(out));
 }
@@ -125,7 +125,7 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(test::run_coxa("prepare --head-sphere 0,0,0,21"), 2);  // missing --acetabulum/--out
   const Fixture f = hemisphere_fixture("usage");
   EXPECT_EQ(test::run_coxa("prepare --acetabulum " + f.stl.string() +
-                           " --head-sphere 0,0,21 --out " + (f.dir / "m.h5").string()),
+                           " --head-sphere 0,0,21 --mesh-kind bone --out " + (f.dir / "m.h5").string()),
             2);
   EXPECT_EQ(test::run_coxa("--help"), 0);
 }

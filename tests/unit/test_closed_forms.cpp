@@ -120,7 +120,7 @@ TEST(ClosedForm, CliAnalyzeOnMeshedHemisphereMatchesWithinOnePercent) {
                                               Eigen::Vector3d::UnitZ(), 90.0, 58);
   write_stl(cap, dir / "hemisphere.stl");
   ASSERT_EQ(test::run_coxa("prepare --acetabulum " + (dir / "hemisphere.stl").string() +
-                           " --head-sphere 0,0,0,21 --side right --out " +
+                           " --head-sphere 0,0,0,21 --mesh-kind bone --side right --out " +
                            (dir / "model.h5").string()),
             0);
   const std::string sets =
