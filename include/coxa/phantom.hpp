@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 
+#include "coxa/mesh.hpp"
 #include "coxa/model_types.hpp"
 #include "coxa/volume.hpp"
 
@@ -43,5 +44,21 @@ HuVolume make_phantom(const PhantomSpec& spec, PhantomTruth* truth = nullptr);
 // or femur (2) bone, before blur and noise. For tests that need a segmentation they can trust
 // (the GPU tests, which do not link the segmentation) and to score the segmentation itself.
 LabelVolume make_phantom_labels(const PhantomSpec& spec);
+
+// The phantom's bone surfaces as a segmentation tool exports them (Slicer, TotalSegmentator,
+// ITK-SNAP: a whole pelvis, a whole femur): the iso-surface of `ct` at `iso_hu` (the
+// segmentation's bone threshold) within each ground-truth label of `labels`
+// (make_phantom_labels), in LPS mm. Each label is dilated by k_phantom_mesh_dilation_voxels
+// (never into the other bone's label) so that the iso-surface, which the blur moves outside
+// the labelled voxels, lies inside its mask; the two surfaces stay separate, each closed.
+// crop_half_width_mm > 0 keeps only the voxels within that distance (per axis) of
+// `hip_center_lps`, the surfaces then closed on the box's faces; 0 keeps the whole volume.
+struct PhantomMeshes {
+  TriangleMesh pelvis, femur;
+};
+inline constexpr int k_phantom_mesh_dilation_voxels = 2;
+PhantomMeshes make_phantom_meshes(const HuVolume& ct, const LabelVolume& labels, double iso_hu,
+                                  const Eigen::Vector3d& hip_center_lps,
+                                  double crop_half_width_mm);
 
 }  // namespace coxa

@@ -1,14 +1,17 @@
-// `coxa phantom --out PATH [--lce DEG] [--format dicom|nifti|mha] [--side] [--seed N]`:
-// a synthetic hip CT with a chosen lateral centre-edge angle.
+// `coxa phantom --out PATH [--lce DEG] [--format dicom|nifti|mha] [--side] [--seed N]
+// [--meshes DIR]`: a synthetic hip CT with a chosen lateral centre-edge angle, and optionally its
+// bone surfaces as STL meshes (DIR/pelvis.stl, DIR/femur.stl).
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <filesystem>
 
 #include "cli/commands.hpp"
 #include "io/json_writer.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
+#include "coxa/mesh.hpp"
 #include "coxa/phantom.hpp"
 
 namespace coxa::cli {
@@ -16,6 +19,7 @@ namespace coxa::cli {
 namespace {
 struct PhantomOptions {
   std::string out, format = "dicom", side = "right", size = "medium";
+  std::string meshes;  // a folder for pelvis.stl and femur.stl, or empty
   double lce_deg = 25.0, anteversion_deg = 15.0, head_radius_mm = 24.0, joint_space_mm = 3.5;
   double noise_hu = 20.0;
   std::uint64_t seed = 1;
@@ -46,13 +50,48 @@ PhantomSpec spec_from(const PhantomOptions& o) {
   return s;
 }
 
+// The meshes cover a cube of this half-width about the head centre: the whole hip joint
+// (head, neck, the acetabulum and its rim) with room to spare, but not the whole pelvis and
+// femur of a full-size phantom, whose STL files would be ~4x larger (docs/real-data.md).
+constexpr double k_mesh_crop_half_width_mm = 60.0;
+
+struct MeshFiles {
+  std::string pelvis, femur;
+  std::size_t pelvis_triangles = 0, femur_triangles = 0;
+};
+
+MeshFiles write_meshes(const PhantomSpec& spec, const HuVolume& volume, const PhantomTruth& truth,
+                       const std::string& dir, double iso_hu) {
+  const PhantomMeshes m = make_phantom_meshes(volume, make_phantom_labels(spec), iso_hu,
+                                              truth.head_center_lps, k_mesh_crop_half_width_mm);
+  std::filesystem::create_directories(dir);
+  MeshFiles f{(std::filesystem::path(dir) / "pelvis.stl").string(),
+              (std::filesystem::path(dir) / "femur.stl").string(), m.pelvis.triangle_count(),
+              m.femur.triangle_count()};
+  validate_mesh(m.pelvis, "phantom pelvis mesh");
+  validate_mesh(m.femur, "phantom femur mesh");
+  write_stl(m.pelvis, f.pelvis);
+  write_stl(m.femur, f.femur);
+  return f;
+}
+
 int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
   const auto t0 = std::chrono::steady_clock::now();
+  // The config only matters to the meshes (their iso-value), but a bad --set is an error either way.
+  const Config config = resolve_config(g);
   PhantomTruth truth;
-  const HuVolume volume = make_phantom(spec_from(o), &truth);
+  const PhantomSpec spec = spec_from(o);
+  const HuVolume volume = make_phantom(spec, &truth);
   if (o.format == "dicom") write_dicom_series(volume, o.out);
   else if (o.format == "nifti") write_nifti(volume, o.out);
   else write_metaimage(volume, o.out);
+  MeshFiles meshes;
+  if (!o.meshes.empty()) {
+    meshes = write_meshes(spec, volume, truth, o.meshes, config.segmentation.bone_threshold_hu);
+    spdlog::info("wrote the bone surfaces at {} HU: {} ({} triangles), {} ({} triangles)",
+                 config.segmentation.bone_threshold_hu, meshes.pelvis, meshes.pelvis_triangles,
+                 meshes.femur, meshes.femur_triangles);
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::info("wrote a {} hip phantom (LCE {} deg, {} x {} x {} voxels) to {} in {:.2f} s",
@@ -66,8 +105,14 @@ int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
              {truth.head_center_lps.x(), truth.head_center_lps.y(), truth.head_center_lps.z()})
       .num("head_radius_mm", truth.head_radius_mm)
       .num("socket_radius_mm", truth.socket_radius_mm)
-      .str("side", o.side)
-      .num("seconds", seconds);
+      .str("side", o.side);
+  if (!o.meshes.empty())
+    j.str("pelvis_mesh", meshes.pelvis)
+        .str("femur_mesh", meshes.femur)
+        .num("pelvis_triangles", static_cast<double>(meshes.pelvis_triangles))
+        .num("femur_triangles", static_cast<double>(meshes.femur_triangles))
+        .num("mesh_iso_hu", config.segmentation.bone_threshold_hu);
+  j.num("seconds", seconds);
   print_json(g, j.text());
   return 0;
 }
@@ -93,6 +138,9 @@ void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>
       ->check(CLI::IsMember({"dicom", "nifti", "mha"}));
   cmd->add_option("--side", o->side, "left | right")->check(CLI::IsMember({"left", "right"}));
   cmd->add_option("--seed", o->seed, "Noise seed (same seed, same volume)");
+  cmd->add_option("--meshes", o->meshes,
+                  "Also write the bone surfaces as binary STL in LPS: DIR/pelvis.stl and "
+                  "DIR/femur.stl, at segmentation.bone_threshold_hu, within 60 mm of the head");
   cmd->add_option("--size", o->size,
                   "small (128^2 x 112 at 1 mm) | medium (200^2 x 180 at 0.75 mm) | full "
                   "(512^2 x 250 at 0.75 mm)")
