@@ -50,10 +50,11 @@ PhantomSpec spec_from(const PhantomOptions& o) {
   return s;
 }
 
-// The meshes cover a cube of this half-width about the head centre: the whole hip joint
-// (head, neck, the acetabulum and its rim) with room to spare, but not the whole pelvis and
-// femur of a full-size phantom, whose STL files would be ~4x larger (docs/real-data.md).
-constexpr double k_mesh_crop_half_width_mm = 60.0;
+// The meshes cover a cube of this half-width about the head centre: the whole hip joint (head,
+// neck, the acetabulum and its rim at <= ~36 mm) with room to spare, not the rest of the pelvis
+// and femur. Medium phantom: pelvis.stl 18.8 MB (375,000 triangles), femur.stl 8.7 MB; with
+// 60 mm 22.6 and 11.1 MB (docs/physics.md, "Bone surfaces from a CT").
+constexpr double k_mesh_crop_half_width_mm = 45.0;
 
 struct MeshFiles {
   std::string pelvis, femur;
@@ -140,7 +141,7 @@ void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>
   cmd->add_option("--seed", o->seed, "Noise seed (same seed, same volume)");
   cmd->add_option("--meshes", o->meshes,
                   "Also write the bone surfaces as binary STL in LPS: DIR/pelvis.stl and "
-                  "DIR/femur.stl, at segmentation.bone_threshold_hu, within 60 mm of the head");
+                  "DIR/femur.stl, at segmentation.bone_threshold_hu, within 45 mm of the head");
   cmd->add_option("--size", o->size,
                   "small (128^2 x 112 at 1 mm) | medium (200^2 x 180 at 0.75 mm) | full "
                   "(512^2 x 250 at 0.75 mm)")
