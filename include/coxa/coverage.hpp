@@ -14,7 +14,8 @@
 #include <Eigen/Core>
 #include <functional>
 
-#include "coxa/model_types.hpp"  // Coverage
+#include "coxa/config.hpp"       // JointSurfaceConfig
+#include "coxa/model_types.hpp"  // Coverage, JointModel
 
 namespace coxa {
 
@@ -35,5 +36,11 @@ inline bool covers_head(double depth_mm, double head_radius_mm, double max_gap_m
 
 // Measures coverage from a depth function; head_radius_mm and max_gap_mm decide "covered".
 Coverage measure_coverage(const AcetabularDepth& depth, double head_radius_mm, double max_gap_mm);
+
+// The pre-operative coverage of a model built from meshes: measure_coverage over the depth of
+// model.pelvis_surface_mm seen from the head centre (the distance along the direction to the
+// mesh's first hit, negative where the ray misses it), with the head radius of the model and
+// config.max_gap_mm. Throws InputError when the model has no pelvis surface or no head radius.
+Coverage measure_mesh_coverage(const JointModel& model, const JointSurfaceConfig& config);
 
 }  // namespace coxa

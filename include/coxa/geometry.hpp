@@ -42,10 +42,10 @@ class DirectionalIndex {
   DirectionalIndex(const TriangleMesh& mesh, const Eigen::Vector3d& center_mm, double bin_deg = 2.0);
   // Nearest hit of the ray o + t d (t > min_t) with the mesh, testing the triangles binned
   // near the direction of `probe` - centre (and neighbouring bins); falls back to every
-  // triangle when `exhaustive`.
+  // triangle when `exhaustive`. `triangle` (optional) receives the index of the triangle hit.
   std::optional<double> first_hit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                   const Eigen::Vector3d& probe, double min_t = 0,
-                                  bool exhaustive = false) const;
+                                  bool exhaustive = false, std::int32_t* triangle = nullptr) const;
 
  private:
   int bin_of(const Eigen::Vector3d& direction) const;

@@ -44,12 +44,21 @@ struct Fragment {
   Cut cut;
   std::vector<std::uint8_t> triangle_moves;  // per joint-surface triangle: 1 = on the fragment
   std::int64_t voxels = 0;                   // fragment voxels (0 when no label volume)
+  // Per triangle of model.pelvis_surface_mm: 1 = on the fragment; empty when the model has no
+  // pelvis surface (a CT model, whose fragment is the relabelled voxels).
+  std::vector<std::uint8_t> pelvis_triangle_moves;
 };
 
-// The fragment: the joint-surface triangles inside the cut, and (when `labels` is given) the
+// The fragment: the joint-surface triangles inside the cut; (when `labels` is given) the
 // pelvis voxels inside the cut that are connected to the acetabulum, relabelled
-// label_fragment. Throws InputError when the cut misses the acetabulum (no joint-surface
-// triangle inside it) or leaves no fragment voxel.
+// label_fragment; and (when the model has a pelvis surface, a model from meshes) the
+// pelvis-surface triangles inside the cut connected through shared edges inside the cut to
+// the acetabular part of the surface: the triangles first hit by the rays from the head centre
+// through the fragment's joint-surface triangles (the mesh counterpart of the voxels just
+// behind the joint surface that seed the voxel fill). A triangle is inside the cut when its
+// centroid is, as for the joint surface. Throws InputError when the cut misses the acetabulum
+// (no joint-surface triangle inside it), or leaves no fragment voxel, or no pelvis-surface
+// triangle on the fragment.
 Fragment cut_fragment(const JointModel& model, LabelVolume* labels, const Cut& cut);
 
 

@@ -29,6 +29,14 @@
 // pre-operative angles. Head coverage is not calibrated (it agrees to a fraction of a percent).
 // No offset is applied when the model carries no coverage, nor for an angle whose difference
 // exceeds 5 degrees (the two would then be seeing different rims, not a label bias).
+//
+// Models from meshes (no label volume): the second constructor builds the same two maps by ray
+// casting model.pelvis_surface_mm from the head centre (the first hit of the fixed triangles,
+// and of the fragment's, Fragment::pelvis_triangle_moves), everything else unchanged. Its
+// calibration is zero: the pre-operative coverage (measure_mesh_coverage) casts the same rays
+// against the same surface, so there is no threshold-versus-half-height rim to correct; at the
+// unmoved pose min(fixed, fragment) is the whole surface's first hit, and the maps differ from
+// measure_mesh_coverage only by the bin (half a bin in direction).
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
@@ -48,6 +56,11 @@ class PoseCoverage {
   // label_fragment). Throws InputError when no fragment voxel faces the femoral head.
   PoseCoverage(const JointModel& model, const LabelVolume& labels_with_fragment,
                const Fragment& fragment, const JointSurfaceConfig& config, double bin_deg = 0.5);
+  // A model from meshes: the maps from model.pelvis_surface_mm split by
+  // fragment.pelvis_triangle_moves (cut_fragment's). Throws InputError when the model has no
+  // pelvis surface, the fragment's marks do not match it, or no fragment triangle faces the head.
+  PoseCoverage(const JointModel& model, const Fragment& fragment, const JointSurfaceConfig& config,
+               double bin_deg = 0.5);
 
   // Coverage with the fragment moved by `pose`, rim-calibrated. Const and free of shared mutable
   // state: safe to call from many threads at once.
@@ -67,6 +80,12 @@ class PoseCoverage {
 
  private:
   struct Moved;  // a pose's precomputed transform
+  // The parts both constructors share: the bins before the maps are filled, and the shell, the
+  // head-coverage grid and the fragment check after.
+  void allocate_maps(const JointModel& model, const Fragment& fragment,
+                     const JointSurfaceConfig& config, double bin_deg);
+  void finish_maps(std::int64_t fragment_hits, const char* no_fragment_message);
+  Eigen::Vector3d bin_direction(std::int64_t it, std::int64_t ip) const;
   Moved moved(const Pose& pose) const;
   double depth(const Moved& m, const Eigen::Vector3d& d, double fixed) const;
   std::int64_t bin_of(double x, double y, double z) const;

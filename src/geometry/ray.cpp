@@ -112,14 +112,17 @@ int DirectionalIndex::bin_of(const Eigen::Vector3d& direction) const {
 std::optional<double> DirectionalIndex::first_hit(const Eigen::Vector3d& origin,
                                                   const Eigen::Vector3d& dir,
                                                   const Eigen::Vector3d& probe, double min_t,
-                                                  bool exhaustive) const {
+                                                  bool exhaustive, std::int32_t* triangle) const {
   std::optional<double> best;
   auto test = [&](std::int32_t t) {
     const auto& tri = mesh_.triangles[static_cast<std::size_t>(t)];
     const auto hit = ray_triangle(origin, dir, mesh_.vertices_mm[static_cast<std::size_t>(tri[0])],
                                   mesh_.vertices_mm[static_cast<std::size_t>(tri[1])],
                                   mesh_.vertices_mm[static_cast<std::size_t>(tri[2])], min_t);
-    if (hit && (!best || *hit < *best)) best = hit;
+    if (hit && (!best || *hit < *best)) {
+      best = hit;
+      if (triangle) *triangle = t;
+    }
   };
   if (exhaustive) {
     for (std::size_t t = 0; t < mesh_.triangles.size(); ++t) test(static_cast<std::int32_t>(t));

@@ -1,14 +1,91 @@
 // The acetabular fragment: joint-surface triangles inside the cut, and the pelvis voxels
 // inside the cut that are connected to the acetabulum (a flood fill from the bone just behind
-// the joint surface, staying inside the cut), relabelled label_fragment.
+// the joint surface, staying inside the cut), relabelled label_fragment; for a model from
+// meshes, the same fill over the pelvis surface's triangles and their shared edges.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <deque>
+#include <utility>
 
 #include "coxa/error.hpp"
+#include "coxa/geometry.hpp"
 #include "coxa/osteotomy.hpp"
 
 namespace coxa {
+
+namespace {
+
+// Marks f.pelvis_triangle_moves: a flood fill over triangles sharing an edge, both inside the
+// cut, from the pelvis-surface triangles that the rays from the head centre through the
+// fragment's joint-surface triangles hit first.
+void cut_pelvis_surface(const JointModel& model, Fragment& f) {
+  const TriangleMesh& m = model.pelvis_surface_mm;
+  const JointSurface& s = model.surface;
+  const std::size_t n = m.triangle_count();
+  f.pelvis_triangle_moves.assign(n, 0);
+  auto centroid = [&](std::size_t t) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) c += m.vertices_mm[static_cast<std::size_t>(m.triangles[t][k])];
+    return Eigen::Vector3d(c / 3.0);
+  };
+  std::vector<std::uint8_t> in_cut(n);
+  for (std::size_t t = 0; t < n; ++t) in_cut[t] = f.cut.inside(centroid(t));
+
+  // Edges as (lower vertex, higher vertex) keys, sorted, so the triangles on one edge are
+  // neighbours in the list (welded meshes share vertex indices along an edge).
+  std::vector<std::pair<std::uint64_t, std::int32_t>> edges;
+  edges.reserve(3 * n);
+  for (std::size_t t = 0; t < n; ++t) {
+    if (!in_cut[t]) continue;  // only edges inside the cut carry the fill
+    for (int k = 0; k < 3; ++k) {
+      auto a = static_cast<std::uint32_t>(m.triangles[t][k]);
+      auto b = static_cast<std::uint32_t>(m.triangles[t][(k + 1) % 3]);
+      if (a > b) std::swap(a, b);
+      edges.emplace_back((static_cast<std::uint64_t>(a) << 32) | b, static_cast<std::int32_t>(t));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  // Per triangle, the positions of its three edges in `edges`.
+  std::vector<std::array<std::size_t, 3>> slots(n);
+  std::vector<int> filled(n, 0);
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const auto t = static_cast<std::size_t>(edges[i].second);
+    slots[t][static_cast<std::size_t>(filled[t]++)] = i;
+  }
+
+  std::deque<std::int32_t> queue;
+  auto mark = [&](std::int32_t t) {
+    auto& v = f.pelvis_triangle_moves[static_cast<std::size_t>(t)];
+    if (v || !in_cut[static_cast<std::size_t>(t)]) return;
+    v = 1;
+    queue.push_back(t);
+  };
+  const DirectionalIndex index(m, model.head_center_mm);
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    if (!f.triangle_moves[e]) continue;
+    const Eigen::Vector3d d = s.centroid(e) - model.head_center_mm;
+    if (d.norm() <= 0.0) continue;
+    std::int32_t hit = -1;
+    if (index.first_hit(model.head_center_mm, d.normalized(), s.centroid(e), 0.0, false, &hit) &&
+        hit >= 0)
+      mark(hit);
+  }
+  while (!queue.empty()) {
+    const auto t = static_cast<std::size_t>(queue.front());
+    queue.pop_front();
+    for (const std::size_t i : slots[t]) {
+      const std::uint64_t key = edges[i].first;
+      for (std::size_t j = i; j > 0 && edges[j - 1].first == key; --j) mark(edges[j - 1].second);
+      for (std::size_t j = i + 1; j < edges.size() && edges[j].first == key; ++j)
+        mark(edges[j].second);
+    }
+  }
+}
+
+}  // namespace
 
 Fragment cut_fragment(const JointModel& model, LabelVolume* labels, const Cut& cut) {
   Fragment f;
@@ -26,6 +103,15 @@ Fragment cut_fragment(const JointModel& model, LabelVolume* labels, const Cut& c
                                  "inside; check osteotomy.center and osteotomy.radius_mm",
                                  cut.center_mm.x(), cut.center_mm.y(), cut.center_mm.z(),
                                  cut.radius_mm, s.size()));
+  if (model.pelvis_surface_mm.triangle_count() > 0) {
+    cut_pelvis_surface(model, f);
+    if (std::count(f.pelvis_triangle_moves.begin(), f.pelvis_triangle_moves.end(), 1) == 0)
+      throw InputError(fmt::format(
+          "the cut leaves no fragment: none of the pelvis surface's {} triangles inside it is "
+          "connected to the acetabulum (the surface the joint-surface triangles inside the cut "
+          "face); check osteotomy.center and osteotomy.radius_mm",
+          model.pelvis_surface_mm.triangle_count()));
+  }
   if (!labels) return f;
   const VolumeGeometry& g = labels->geometry;
   const Eigen::Matrix3d hip_to_lps = model.hip_to_patient.topLeftCorner<3, 3>();

@@ -2,6 +2,7 @@
 #include "coxa/pose_coverage.hpp"
 
 #include "geometry/centre_edge_angle.hpp"
+#include "geometry/mesh_depth.hpp"
 
 #include <fmt/format.h>
 
@@ -10,6 +11,7 @@
 #include <numbers>
 
 #include "coxa/error.hpp"
+#include "coxa/geometry.hpp"
 #include "coxa/units.hpp"
 
 namespace coxa {
@@ -51,20 +53,16 @@ struct PoseCoverage::Moved {
   int steps = 1;       // radius corrections on the shell
 };
 
-PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
-                           const Fragment& fragment, const JointSurfaceConfig& config,
-                           double bin_deg)
-    : bin_deg_(bin_deg),
-      head_radius_(model.head_radius_mm),
-      max_gap_(config.max_gap_mm),
-      cut_center_(fragment.cut.center_mm - model.head_center_mm) {
+void PoseCoverage::allocate_maps(const JointModel& model, const Fragment& fragment,
+                                 const JointSurfaceConfig& config, double bin_deg) {
+  bin_deg_ = bin_deg;
+  head_radius_ = model.head_radius_mm;
+  max_gap_ = config.max_gap_mm;
+  cut_center_ = fragment.cut.center_mm - model.head_center_mm;
   if (!(bin_deg > 0.0 && bin_deg <= 10.0))
     throw ConfigError(fmt::format("coverage bin of {} degrees; expected (0, 10]", bin_deg));
   if (!(model.head_radius_mm > 0.0))
     throw InputError("the joint model has no femoral head radius; cannot measure coverage");
-  const VolumeGeometry& g = labels.geometry;
-  if (labels.data.size() != static_cast<std::size_t>(g.voxel_count()))
-    throw InputError("the label volume's data does not match its dimensions");
   // Bins centred on multiples of the bin, so the coronal and sagittal planes of the centre-edge
   // scans (phi = 0, 90, 180, 270) run along bin centres: the rim often crosses the sagittal
   // plane at a grazing angle, where a half-bin shift in phi moves the ACE by degrees.
@@ -74,6 +72,21 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
   ++n_theta_;                                          // rows 0 (the pole) .. 180 degrees
   fixed_.assign(static_cast<std::size_t>(n_theta_ * n_phi_), -1.0f);
   fragment_.assign(fixed_.size(), -1.0f);
+}
+
+Eigen::Vector3d PoseCoverage::bin_direction(std::int64_t it, std::int64_t ip) const {
+  const double bin = 1.0 / inv_bin_rad_;
+  const double th = static_cast<double>(it) * bin, ph = static_cast<double>(ip) * bin;
+  return Eigen::Vector3d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+}
+
+PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
+                           const Fragment& fragment, const JointSurfaceConfig& config,
+                           double bin_deg) {
+  allocate_maps(model, fragment, config, bin_deg);
+  const VolumeGeometry& g = labels.geometry;
+  if (labels.data.size() != static_cast<std::size_t>(g.voxel_count()))
+    throw InputError("the label volume's data does not match its dimensions");
 
   // Rays in index space: x(r) = x0 + r a, so a step costs three adds (nearest-voxel labels).
   const Eigen::Matrix3d hip_to_lps = model.hip_to_patient.topLeftCorner<3, 3>();
@@ -84,14 +97,10 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
                r_hi = head_radius_ + max_gap_ + 3.0;
   const double step = 0.3 * g.spacing_mm.minCoeff();
   const int n_steps = static_cast<int>(std::ceil((r_hi - r_lo) / step)) + 1;
-  const double bin = 1.0 / inv_bin_rad_;
   std::int64_t fragment_hits = 0;
   for (std::int64_t it = 0; it < n_theta_; ++it) {
-    const double th = static_cast<double>(it) * bin;
     for (std::int64_t ip = 0; ip < n_phi_; ++ip) {
-      const double ph = static_cast<double>(ip) * bin;
-      const Eigen::Vector3d d(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph),
-                              std::cos(th));
+      const Eigen::Vector3d d = bin_direction(it, ip);
       const Eigen::Vector3d a =
           (g.direction.transpose() * (hip_to_lps * d)).cwiseQuotient(g.spacing_mm);
       float r_fixed = -1.0f, r_fragment = -1.0f;
@@ -112,9 +121,62 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
       fragment_hits += r_fragment > 0;
     }
   }
-  if (fragment_hits == 0)
-    throw InputError("no fragment voxel (label 3) faces the femoral head: pass the label volume "
-                     "after cut_fragment");
+  finish_maps(fragment_hits, "no fragment voxel (label 3) faces the femoral head: pass the label "
+                             "volume after cut_fragment");
+
+  // The rim calibration (see the header): the model's sub-voxel pre-operative angles minus the
+  // label maps' at the unmoved pose.
+  if (model.coverage) {
+    const Coverage raw = label_coverage(Pose{});
+    // Beyond kMaxCalibrationDeg the two measures disagree on which rim they see (not a label
+    // bias): leave the label angles as they are.
+    auto diff = [](double refined, double label) {
+      const double d = refined - label;
+      return std::isfinite(d) && std::abs(d) <= kMaxCalibrationDeg ? d : 0.0;
+    };
+    offset_.lce_deg = diff(model.coverage->lce_deg, raw.lce_deg);
+    offset_.ace_deg = diff(model.coverage->ace_deg, raw.ace_deg);
+    offset_.acetabular_index_deg =
+        diff(model.coverage->acetabular_index_deg, raw.acetabular_index_deg);
+  }
+}
+
+PoseCoverage::PoseCoverage(const JointModel& model, const Fragment& fragment,
+                           const JointSurfaceConfig& config, double bin_deg) {
+  allocate_maps(model, fragment, config, bin_deg);
+  const TriangleMesh& surface = model.pelvis_surface_mm;
+  if (surface.triangle_count() == 0)
+    throw InputError("the joint model has no pelvis surface (/model/pelvis_surface) and no label "
+                     "volume; cannot measure coverage per pose");
+  if (fragment.pelvis_triangle_moves.size() != surface.triangle_count())
+    throw InputError(fmt::format(
+        "the fragment marks {} pelvis-surface triangles but the model's pelvis surface has {}: "
+        "cut the fragment from this model (cut_fragment)",
+        fragment.pelvis_triangle_moves.size(), surface.triangle_count()));
+  // The surface split into its fixed part and the fragment, each indexed about the head centre.
+  TriangleMesh fixed_part, fragment_part;
+  fixed_part.vertices_mm = fragment_part.vertices_mm = surface.vertices_mm;
+  for (std::size_t t = 0; t < surface.triangle_count(); ++t)
+    (fragment.pelvis_triangle_moves[t] ? fragment_part : fixed_part)
+        .triangles.push_back(surface.triangles[t]);
+  const Eigen::Vector3d c = model.head_center_mm;
+  const DirectionalIndex fixed_index(fixed_part, c), fragment_index(fragment_part, c);
+  std::int64_t fragment_hits = 0;
+  for (std::int64_t it = 0; it < n_theta_; ++it) {
+    for (std::int64_t ip = 0; ip < n_phi_; ++ip) {
+      const Eigen::Vector3d d = bin_direction(it, ip);
+      const auto b = static_cast<std::size_t>(it * n_phi_ + ip);
+      fixed_[b] = static_cast<float>(detail::mesh_depth(fixed_index, c, d));
+      fragment_[b] = static_cast<float>(detail::mesh_depth(fragment_index, c, d));
+      fragment_hits += fragment_[b] > 0;
+    }
+  }
+  finish_maps(fragment_hits, "no triangle of the fragment's pelvis surface faces the femoral head");
+  // No calibration (offset_ stays zero): see the header.
+}
+
+void PoseCoverage::finish_maps(std::int64_t fragment_hits, const char* no_fragment_message) {
+  if (fragment_hits == 0) throw InputError(no_fragment_message);
 
   // The shell for the map-back of an off-centre pose: where the fragment's articular surface
   // lies, the median fragment depth over the covering range.
@@ -144,22 +206,6 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
       ++cols;
     }
     grid_cols_ = cols;
-  }
-
-  // The rim calibration (see the header): the model's sub-voxel pre-operative angles minus the
-  // label maps' at the unmoved pose.
-  if (model.coverage) {
-    const Coverage raw = label_coverage(Pose{});
-    // Beyond kMaxCalibrationDeg the two measures disagree on which rim they see (not a label
-    // bias): leave the label angles as they are.
-    auto diff = [](double refined, double label) {
-      const double d = refined - label;
-      return std::isfinite(d) && std::abs(d) <= kMaxCalibrationDeg ? d : 0.0;
-    };
-    offset_.lce_deg = diff(model.coverage->lce_deg, raw.lce_deg);
-    offset_.ace_deg = diff(model.coverage->ace_deg, raw.ace_deg);
-    offset_.acetabular_index_deg =
-        diff(model.coverage->acetabular_index_deg, raw.acetabular_index_deg);
   }
 }
 

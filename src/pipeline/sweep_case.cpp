@@ -88,23 +88,32 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   }
   const Cut cut = cut_from_config(config.osteotomy, model);
   const Fragment fragment = cut_fragment(model, labels ? &*labels : nullptr, cut);
-  // Coverage per pose needs the bones: the label volume of a CT model. A model from meshes has
-  // none, and its sweep records NaN coverage (the lce_deg_max constraint is then not applied).
+  // Coverage per pose needs the bones: the label volume of a CT model, or the pelvis surface of
+  // a model from meshes (the same maps by ray casting; pose_coverage.hpp). Without either the
+  // sweep records NaN coverage and the lce_deg_max constraint is not applied.
   std::optional<PoseCoverage> pose_coverage;
-  if (labels) {
-    try {
+  try {
+    if (labels)
       pose_coverage.emplace(model, *labels, fragment, config.joint_surface);
-    } catch (const InputError& e) {
-      spdlog::warn("no coverage per pose: {}", e.what());
-    }
-  } else {
-    spdlog::info("the model has no label volume: coverage per pose is not measured");
+    else if (model.pelvis_surface_mm.triangle_count() > 0)
+      pose_coverage.emplace(model, fragment, config.joint_surface);
+    else
+      spdlog::info("the model has neither a label volume nor a pelvis surface: coverage per pose "
+                   "is not measured");
+  } catch (const InputError& e) {
+    spdlog::warn("no coverage per pose: {}", e.what());
   }
   labels.reset();  // Why: the label volume is the largest thing in memory and is done with.
-  spdlog::info("fragment: {} of {} joint-surface triangles move{}",
+  spdlog::info("fragment: {} of {} joint-surface triangles move{}{}",
                std::count(fragment.triangle_moves.begin(), fragment.triangle_moves.end(), 1),
                model.surface.size(),
-               fragment.voxels ? fmt::format(", {} bone voxels", fragment.voxels) : std::string());
+               fragment.voxels ? fmt::format(", {} bone voxels", fragment.voxels) : std::string(),
+               fragment.pelvis_triangle_moves.empty()
+                   ? std::string()
+                   : fmt::format(", {} of {} pelvis-surface triangles",
+                                 std::count(fragment.pelvis_triangle_moves.begin(),
+                                            fragment.pelvis_triangle_moves.end(), 1),
+                                 fragment.pelvis_triangle_moves.size()));
 
   SweepRequest req;
   req.model = &model;

@@ -33,7 +33,7 @@ struct SweepCaseRequest {
 struct SweepCaseResult {
   SweepOptimum optimum;
   ContactResult baseline;           // the unmoved pose (direct solve)
-  Coverage baseline_coverage;       // NaN without a label volume
+  Coverage baseline_coverage;       // NaN without a label volume or a pelvis surface
   Coverage model_coverage;          // the pre-operative coverage stored in the model
   std::size_t poses = 0, failed_poses = 0;
   double seconds = 0;

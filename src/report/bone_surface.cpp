@@ -1,6 +1,7 @@
 #include "report/bone_surface.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <unordered_map>
 
 namespace coxa::report {
@@ -93,6 +94,56 @@ TriangleMesh label_surface(const LabelVolume& labels, std::uint8_t label, int bl
   if (patient_to_hip.topLeftCorner<3, 3>().determinant() * g.direction.determinant() < 0)
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   return mesh;
+}
+
+TriangleMesh pelvis_surface_part(const coxa::TriangleMesh& pelvis, const std::vector<std::uint8_t>& moves,
+                                 bool on_fragment, const std::string& name) {
+  TriangleMesh out;
+  out.name = name;
+  std::vector<std::int32_t> map(pelvis.vertices_mm.size(), -1);
+  for (std::size_t t = 0; t < pelvis.triangle_count(); ++t) {
+    const bool moving = t < moves.size() && moves[t];
+    if (moving != on_fragment) continue;
+    std::array<std::int32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) {
+      auto& slot = map[static_cast<std::size_t>(pelvis.triangles[t][k])];
+      if (slot < 0) {
+        slot = static_cast<std::int32_t>(out.vertices.size());
+        out.vertices.push_back(pelvis.vertices_mm[static_cast<std::size_t>(pelvis.triangles[t][k])]);
+      }
+      tri[static_cast<std::size_t>(k)] = slot;
+    }
+    out.triangles.push_back(tri);
+  }
+  return out;
+}
+
+TriangleMesh two_sided(const TriangleMesh& m) {
+  TriangleMesh out = m;
+  for (auto t : m.triangles) {
+    std::swap(t[1], t[2]);
+    out.triangles.push_back(t);
+  }
+  return out;
+}
+
+TriangleMesh head_sphere(double radius_mm) {
+  TriangleMesh head;
+  head.name = "femoral_head";
+  const int nu = 32, nv = 16;
+  for (int i = 0; i <= nv; ++i)
+    for (int j = 0; j < nu; ++j) {
+      const double th = M_PI * i / nv, ph = 2 * M_PI * j / nu;
+      head.vertices.emplace_back(radius_mm * std::sin(th) * std::cos(ph),
+                                 radius_mm * std::sin(th) * std::sin(ph), radius_mm * std::cos(th));
+    }
+  for (int i = 0; i < nv; ++i)
+    for (int j = 0; j < nu; ++j) {
+      const int a = i * nu + j, b = i * nu + (j + 1) % nu, c = a + nu, e = b + nu;
+      head.triangles.push_back({a, c, b});
+      head.triangles.push_back({b, c, e});
+    }
+  return head;
 }
 
 }  // namespace coxa::report

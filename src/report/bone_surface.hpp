@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "coxa/mesh.hpp"
 #include "coxa/volume.hpp"
 
 namespace coxa::report {
@@ -25,5 +26,18 @@ TriangleMesh label_surface(const LabelVolume& labels, std::uint8_t label, int bl
 // The block size that keeps a volume's surfaces modest: the longest axis in about
 // `target_cells` blocks.
 int block_for(const LabelVolume& labels, int target_cells = 90);
+
+// The triangles of a model's pelvis surface (hip frame) whose `moves` flag equals `on_fragment`
+// (Fragment::pelvis_triangle_moves): a model from meshes draws these instead of label surfaces.
+TriangleMesh pelvis_surface_part(const coxa::TriangleMesh& pelvis, const std::vector<std::uint8_t>& moves,
+                                 bool on_fragment, const std::string& name);
+
+// The same triangles once more in the opposite winding, for views that cull back faces: a
+// mesh's winding is whatever its file had, and an open surface (a cartilage cap) is seen from
+// both sides.
+TriangleMesh two_sided(const TriangleMesh& m);
+
+// The femoral head sphere of radius `radius_mm` about the hip-frame origin.
+TriangleMesh head_sphere(double radius_mm);
 
 }  // namespace coxa::report

@@ -142,7 +142,8 @@ std::string html_page(const ReportData& d, const PageFigures& figs, const std::v
                : figs.heatmap_svg) +
           "</div>\n";
   html += "<div class=\"box\" id=\"box-viewer\" style=\"" + box_style(layout::viewer) + "\">\n";
-  html += std::string(d.labels ? "<b>3-D view</b>: pelvis, acetabular fragment (orange), femur, and the joint surface coloured by "
+  const bool bones = d.labels || d.model.pelvis_surface_mm.triangle_count() > 0;
+  html += std::string(bones ? "<b>3-D view</b>: pelvis, acetabular fragment (orange), femur, and the joint surface coloured by "
                                   "pressure (same scale as below).<br>\n"
                                 : "<b>3-D view</b>: the joint surface coloured by pressure and the femoral head sphere (the file "
                                   "has no bone segmentation).<br>\n") +

@@ -136,23 +136,41 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
     }
     // The view shows the hip region: the femoral head's surroundings, not the whole CT.
     radius = std::max(extent, 2.2 * d.model.head_radius_mm);
+  } else if (d.model.pelvis_surface_mm.triangle_count() > 0) {
+    // A model from meshes: its pelvis surface split into the fixed pelvis and the fragment
+    // (cut_fragment's pelvis_triangle_moves), and the femoral head sphere for the femur.
+    const auto& moves = d.fragment.pelvis_triangle_moves;
+    TriangleMesh pelvis = pelvis_surface_part(d.model.pelvis_surface_mm, moves, false, "pelvis");
+    TriangleMesh fragment = pelvis_surface_part(d.model.pelvis_surface_mm, moves, true, "fragment_before");
+    TriangleMesh femur = head_sphere(d.model.head_radius_mm);
+    femur.name = "femur";
+    bones = {pelvis, fragment, femur};
+    if (d.optimum) bones.push_back(moved(fragment, d.fragment, d.optimum->pose, "fragment_optimum"));
+    spdlog::info("report: pelvis surface of {} + {} triangles (fixed + fragment)", pelvis.triangles.size(),
+                 fragment.triangles.size());
+    const std::array<float, 3> bone{0.87f, 0.84f, 0.76f}, frag{0.95f, 0.70f, 0.45f}, fem{0.55f, 0.62f, 0.80f};
+    meshes.push_back(viewer_mesh(pelvis, "pelvis", "bones", bone, 1.0f));
+    meshes.push_back(viewer_mesh(fragment, "fragment_before", "fragment", frag, 1.0f));
+    if (d.optimum) meshes.push_back(viewer_mesh(bones.back(), "fragment_optimum", "fragment", frag, 1.0f));
+    meshes.push_back(viewer_mesh(femur, "femur", "femur", fem, 0.3f));
+    // The joint surface lies on the pelvis surface (the articular side of the same shell): a
+    // small inset keeps it in front.
+    inset = 0.3;
+    if (d.optimum) {
+      // The figure culls back faces; the mesh's winding is the file's, so draw both sides.
+      const TriangleMesh p2 = two_sided(bones[0]), f2 = two_sided(bones[1]), o2 = two_sided(bones[3]);
+      const Figure frag_fig = fragment_figure(d, {&p2, &f2, &bones[2]}, {&p2, &o2, &bones[2]},
+                                              layout::fragment.width, layout::fragment.height);
+      write_figure(frag_fig, out_dir, "fragment", files);
+      Figure bare = frag_fig;
+      bare.texts.clear();
+      figs.fragment_png = encode_png(rasterise(bare));
+      figs.fragment_texts = frag_fig.texts;
+    }
+    radius = std::max(extent, 2.2 * d.model.head_radius_mm);
   } else {
     // No bones: the joint surface and the head sphere.
-    TriangleMesh head;
-    head.name = "femoral_head";
-    const int nu = 32, nv = 16;
-    const double r = d.model.head_radius_mm;
-    for (int i = 0; i <= nv; ++i)
-      for (int j = 0; j < nu; ++j) {
-        const double th = M_PI * i / nv, ph = 2 * M_PI * j / nu;
-        head.vertices.emplace_back(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th));
-      }
-    for (int i = 0; i < nv; ++i)
-      for (int j = 0; j < nu; ++j) {
-        const int a = i * nu + j, b = i * nu + (j + 1) % nu, c = a + nu, e = b + nu;
-        head.triangles.push_back({a, c, b});
-        head.triangles.push_back({b, c, e});
-      }
+    TriangleMesh head = head_sphere(d.model.head_radius_mm);
     bones.push_back(head);
     meshes.push_back(viewer_mesh(head, "femur", "femur", {0.55f, 0.62f, 0.80f}, 0.3f));
   }

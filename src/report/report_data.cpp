@@ -119,17 +119,18 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
     else
       d.notes.push_back(fmt::format("{} has no label volume either", labels_from->string()));
   }
-  if (!d.labels)
+  if (!d.labels && d.model.pelvis_surface_mm.triangle_count() == 0)
     d.notes.push_back(
-        "no bone surfaces: the file holds no segmentation (/model/labels); a model made from "
-        "meshes has none, and for a sweep pass the model.h5 it was made from with --model");
+        "no bone surfaces: the file holds neither a segmentation (/model/labels) nor a pelvis "
+        "surface (/model/pelvis_surface); for a sweep of a CT model pass the model.h5 it was "
+        "made from with --model");
   const Cut cut = cut_from_config(d.config.osteotomy, d.model);
   try {
     d.fragment = cut_fragment(d.model, d.labels ? &*d.labels : nullptr, cut);
   } catch (const InputError& e) {
     // A sweep cannot exist without its fragment; a single unmoved pose needs none.
     if (is_sweep) throw;
-    d.fragment = Fragment{cut, std::vector<std::uint8_t>(d.model.surface.size(), 0), 0};
+    d.fragment = Fragment{cut, std::vector<std::uint8_t>(d.model.surface.size(), 0), 0, {}};
     d.notes.push_back(fmt::format("no osteotomy fragment: {}", e.what()));
   }
   const Coverage pre = d.model.coverage.value_or(nan_coverage());
