@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "coxa/coverage.hpp"
 #include "coxa/error.hpp"
 #include "coxa/geometry.hpp"
 #include "coxa/prepare.hpp"
@@ -276,6 +277,8 @@ JointModel prepare_from_meshes(const MeshPrepareInput& input, const JointSurface
     }
   }
   model.pelvis_surface_mm = pelvis_surface_near_head(acetabulum, center, to_hip);
+  // Coverage from the mesh's rim, with the CT path's definitions (coverage.hpp).
+  model.coverage = measure_mesh_coverage(model, config);
   if (cartilage) {
     report.gap_median_mm = median(gaps);
     report.acetabular_layer_median_mm = median(acetabular_layers);

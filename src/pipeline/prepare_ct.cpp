@@ -16,6 +16,7 @@
 #include "io/hdf5_file.hpp"
 #include "io/model_file.hpp"
 #include "coxa/model_quality.hpp"
+#include "pipeline/coverage_json.hpp"
 #include "pipeline/spring_lengths_json.hpp"
 
 namespace coxa::pipeline {
@@ -131,16 +132,11 @@ JsonObject prepare_ct(const CtPrepareRequest& req, const Config& config) {
   }
   target.commit();
   const Eigen::Vector3d c = model.hip_to_patient.block<3, 1>(0, 3);
-  JsonObject coverage;
-  coverage.num("lce_deg", cov.lce_deg)
-      .num("ace_deg", cov.ace_deg)
-      .num("acetabular_index_deg", cov.acetabular_index_deg)
-      .num("head_coverage_pct", cov.head_coverage_pct);
   JsonObject j;
   j.str("model", req.out)
       .str("input_format", ct.metadata.format)
       .num("lce_deg", cov.lce_deg)
-      .object("coverage", coverage)
+      .object("coverage", coverage_json(model.coverage))
       .array("head_center_patient_mm", {c.x(), c.y(), c.z()})
       .num("head_radius_mm", model.head_radius_mm)
       .num("acetabulum_radius_mm", model.acetabulum_radius_mm)

@@ -14,6 +14,7 @@
 #include "io/model_file.hpp"
 #include "coxa/prepare.hpp"
 #include "coxa/spring_lengths.hpp"
+#include "pipeline/coverage_json.hpp"
 #include "pipeline/spring_lengths_json.hpp"
 
 namespace coxa::pipeline {
@@ -88,6 +89,11 @@ JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
                  report.gap_median_mm, report.overlap_area_pct);
   spdlog::info("acetabular opening: radiographic inclination {:.1f} deg, anteversion {:.1f} deg",
                report.inclination_deg, report.anteversion_deg);
+  if (model.coverage)
+    spdlog::info("coverage (from the acetabulum mesh's rim): LCE {:.1f} deg, ACE {:.1f} deg, AI "
+                 "{:.1f} deg, head coverage {:.1f} %",
+                 model.coverage->lce_deg, model.coverage->ace_deg,
+                 model.coverage->acetabular_index_deg, model.coverage->head_coverage_pct);
   if (lengths.warning) spdlog::warn("{}", *lengths.warning);
   h5::AtomicPath target(o.out);
   {
@@ -113,6 +119,7 @@ JsonObject prepare_mesh(const MeshPrepareRequest& o, const Config& config) {
       .object("spring_lengths", spring_lengths_json(lengths))
       .num("inclination_deg", report.inclination_deg)
       .num("anteversion_deg", report.anteversion_deg)
+      .object("coverage", coverage_json(model.coverage))
       .str("side", to_string(model.side))
       .str("frame_source", model.frame_source)
       .str("frame_fallback_reason", model.frame_fallback_reason);
