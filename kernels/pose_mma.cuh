@@ -124,7 +124,7 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
                                 mma_accumulate(acc, w_stage, tile.k, r0);
                               }
                               mma_flush(acc, w_stage, s.k_move, s.c_move);
-                              detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s);
+                              detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s.gap_move, s);
                               detail::clear_group(g);
                               fixed = true;
                             }
@@ -136,10 +136,10 @@ __device__ inline void mma_pose_weights(const detail::PoseTablesView& v, const d
                         });
   if (fixed) {
     mma_flush(acc, w_stage, s.k_fix, s.c_fix);
-    detail::flush_group(g, false, s.k_fix, s.c_fix, s.first_fix, s);
+    detail::flush_group(g, false, s.k_fix, s.c_fix, s.first_fix, s.gap_fix, s);
   } else {
     mma_flush(acc, w_stage, s.k_move, s.c_move);
-    detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s);
+    detail::flush_group(g, false, s.k_move, s.c_move, s.first_move, s.gap_move, s);
   }
   if (live) detail::activate_candidates(v, bits);
 }

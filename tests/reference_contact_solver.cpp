@@ -61,6 +61,9 @@ ElementTable build_element_table(const JointModel& model, const MechanicsParams&
   t.ks.resize(m);
   t.centroid_offset.resize(m);
   t.check_offset.resize(m);
+  check_initial_gap(params, model);
+  const bool articular = params.initial_gap == InitialGap::articular;
+  t.gap.assign(m, 0.0);
   for (std::size_t e = 0; e < m; ++e) {
     if (!params.constant_thickness_mm && s.thickness_mm.size() != m)
       throw InputError("joint model: no measured thickness; set material.thickness to a number");
@@ -77,6 +80,7 @@ ElementTable build_element_table(const JointModel& model, const MechanicsParams&
                               t.ks[e], v3(g), t.stiffness[e].data());
     t.centroid_offset[e] = (a + b + c) / 3.0 - g;
     t.check_offset[e] = circumcentre(a, b, c) - g;
+    if (articular) t.gap[e] = s.initial_gap_mm[e];
   }
   return t;
 }
@@ -151,12 +155,26 @@ bool solve_dofs(const double* packed, int n, const Vec6& load, Vec6& u) {
   return std::isfinite(u.squaredNorm());
 }
 
-// Normal relative displacement at every centroid: n . (u + theta x r), mm (> 0: compression).
+// Normal relative displacement at every centroid less the initial separation:
+// n . (u + theta x r) - g, mm (> 0: compression).
 void normal_gaps(const JointSurface& s, const ElementTable& t, const Vec6& u,
                  std::vector<double>& delta_n) {
   const Eigen::Vector3d tr = u.head<3>(), th = u.tail<3>();
   for (std::size_t e = 0; e < s.size(); ++e)
-    delta_n[e] = s.normal[e].dot(tr + th.cross(t.centroid_offset[e]));
+    delta_n[e] = s.normal[e].dot(tr + th.cross(t.centroid_offset[e])) - t.gap[e];
+}
+
+// The wrench the initial separations add to the load of the active springs: the minimum of
+// sum_e 1/2 kn_e A_e (b_e . U - g_e)^2 - F . U, b_e = [n, r x n], is K U = F + sum kn A g b.
+Vec6 gap_wrench(const JointSurface& s, const ElementTable& t, const std::vector<std::uint8_t>& active) {
+  Vec6 w = Vec6::Zero();
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    if (!active[e] || t.gap[e] == 0.0) continue;
+    const double f = t.kn[e] * s.area_mm2[e] * t.gap[e];
+    w.head<3>() += f * s.normal[e];
+    w.tail<3>() += f * t.centroid_offset[e].cross(s.normal[e]);
+  }
+  return w;
 }
 
 // Reduces `next` to `active` with only its largest change kept: the one spring, among those
@@ -194,7 +212,7 @@ void fill_outputs(const JointModel& model, const ElementTable& t, const Mechanic
     const Eigen::Vector3d up = tr + th.cross(t.centroid_offset[e]);
     // delta is linear over a flat triangle, so centroid values are triangle means and these
     // stresses times the area are the exact spring forces.
-    r.pressure_mpa[e] = t.kn[e] * s.normal[e].dot(up);
+    r.pressure_mpa[e] = t.kn[e] * (s.normal[e].dot(up) - t.gap[e]);
     r.shear_x_mpa[e] = t.ks[e] * t1.dot(up);
     r.shear_y_mpa[e] = t.ks[e] * t2.dot(up);
     force += s.area_mm2[e] *
@@ -216,7 +234,7 @@ void fill_outputs(const JointModel& model, const ElementTable& t, const Mechanic
     detail::unpack_sym(k_packed, 6, full);
     const Eigen::Matrix<double, 6, 6> k =
         Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(full);
-    const Vec6 wrench = k * r.displacement;
+    const Vec6 wrench = k * r.displacement - gap_wrench(s, t, r.active);
     // Scale by the contact's own extent (RMS distance from its centroid), not by |P - G|, so
     // a distant reference point does not dilute the residual.
     Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -278,7 +296,7 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
           p.zero_mode_ratio);
       return r;
     }
-    if (!solve_dofs(k, n, load, u)) {
+    if (!solve_dofs(k, n, load + gap_wrench(s, table, active), u)) {
       r.status = SolveStatus::singular;
       r.message = fmt::format("the stiffness matrix of {} active springs is not positive definite",
                               std::count(active.begin(), active.end(), 1));

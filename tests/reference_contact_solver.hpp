@@ -20,6 +20,8 @@ struct ElementTable {
   std::vector<Eigen::Vector3d> centroid_offset;  // centroid - G, mm
   std::vector<Eigen::Vector3d> check_offset;     // circumcentre (or centroid) - G, for the
                                                  // zero-stiffness check
+  std::vector<double> gap;  // initial separation g per triangle, mm: the model's initial_gap_mm
+                            // with contact.initial_gap = "articular", else 0
 };
 
 ElementTable build_element_table(const JointModel& model, const MechanicsParams& params);

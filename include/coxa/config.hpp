@@ -14,11 +14,15 @@ enum class SpringModel { kawai, normal };     // "kawai" = normal + two shear sp
 enum class PelvisDofs { all, translation };   // which pelvis DOFs are free
 enum class LoadPreset { seed, seed_as_printed, orthoload_ols, custom };
 enum class PruneUpdate { reassemble, subtract };  // how pruning changes K (same answer)
+// Where a spring starts: "closed" (touching: p = k delta_n) or "articular" (at the model's
+// measured articular gap g: p = k max(0, delta_n - g)); docs/physics.md.
+enum class InitialGap { closed, articular };
 
 std::string to_string(SpringModel v);
 std::string to_string(PelvisDofs v);
 std::string to_string(LoadPreset v);
 std::string to_string(PruneUpdate v);
+std::string to_string(InitialGap v);
 
 struct MaterialConfig {
   double youngs_modulus_mpa = 15.0;        // E of the cartilage layer, (0, 1e4]
@@ -32,6 +36,12 @@ struct MaterialConfig {
 
 struct SpringsConfig {
   SpringModel model = SpringModel::kawai;
+};
+
+struct ContactConfig {
+  // "articular" needs a model with a measured gap per triangle (JointSurface::initial_gap_mm:
+  // cartilage-layer meshes only); else an InputError at mechanics_params.
+  InitialGap initial_gap = InitialGap::closed;
 };
 
 struct LoadConfig {
@@ -96,6 +106,7 @@ struct Config {
   int schema = 1;
   MaterialConfig material;
   SpringsConfig springs;
+  ContactConfig contact;
   LoadConfig load;
   DofsConfig dofs;
   SegmentationConfig segmentation;

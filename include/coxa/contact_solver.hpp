@@ -29,6 +29,7 @@ struct MechanicsParams {
   // Measured thickness is raised to at least this.
   double min_thickness_mm = MaterialConfig{}.min_thickness_mm;
   SpringModel springs = SpringsConfig{}.model;
+  InitialGap initial_gap = ContactConfig{}.initial_gap;  // "articular": the model's initial_gap_mm
   PelvisDofs dofs = DofsConfig{}.pelvis;
   Eigen::Vector3d force_n{0, 0, 0};   // force applied to the pelvis, hip frame, N
   Eigen::Vector3d force_point_mm{0, 0, 0};  // its point of application, hip frame
@@ -43,6 +44,10 @@ struct MechanicsParams {
 // mechanics_params() of a validated config always passes; this is for params set in code.
 // Throws ConfigError.
 void validate(const MechanicsParams& params);
+
+// contact.initial_gap = "articular" needs the model's measured gap (JointSurface::initial_gap_mm);
+// throws InputError naming the key when the model has none.
+void check_initial_gap(const MechanicsParams& params, const JointModel& model);
 
 // The load of physics.md section 4 resolved to a vector: preset or custom, body weight.
 struct ResolvedLoad {

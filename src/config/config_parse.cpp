@@ -172,6 +172,12 @@ const std::vector<Section>& sections() {
            g.springs.model = choose<SpringModel>(
                n, c, {{"kawai", SpringModel::kawai}, {"normal", SpringModel::normal}});
          }}}},
+      {"contact",
+       {{"initial_gap",
+         [](N n, C c, Config& g) {
+           g.contact.initial_gap = choose<InitialGap>(
+               n, c, {{"closed", InitialGap::closed}, {"articular", InitialGap::articular}});
+         }}}},
       {"load",
        {{"preset",
          [](N n, C c, Config& g) {

@@ -31,6 +31,8 @@ std::string to_string(PruneUpdate v) {
   return v == PruneUpdate::reassemble ? "reassemble" : "subtract";
 }
 
+std::string to_string(InitialGap v) { return v == InitialGap::closed ? "closed" : "articular"; }
+
 namespace config_detail {
 
 std::string format_double(double v) {
@@ -111,6 +113,9 @@ std::string to_toml(const Config& c) {
 
   s += "\n[springs]\n";
   line("model", quote(to_string(c.springs.model)));
+
+  s += "\n[contact]\n";
+  line("initial_gap", quote(to_string(c.contact.initial_gap)));
 
   s += "\n[load]\n";
   line("preset", quote(to_string(c.load.preset)));

@@ -106,8 +106,8 @@ struct ContactTrace {
 // The per-triangle stresses of the final set, the transmitted force and the equilibrium
 // residual (physics.md section 3).
 void fill_outputs(const JointModel& model, const SweepTables& t, const detail::PoseTablesView& v,
-                  const std::vector<double>& w, const MechanicsParams& p, const Vec6& load,
-                  const double* k_full, ContactResult& r) {
+                  const detail::PoseFrame& frame, const std::vector<double>& w, const MechanicsParams& p,
+                  const Vec6& load, const double* k_full, const Vec6& gap_load, ContactResult& r) {
   const JointSurface& s = model.surface;
   const detail::Disp6 u = detail::disp_of(r.displacement.data());
   const Eigen::Vector3d tr = r.displacement.head<3>(), th = r.displacement.tail<3>();
@@ -122,8 +122,11 @@ void fill_outputs(const JointModel& model, const SweepTables& t, const detail::P
     const Eigen::Vector3d up = tr + th.cross(c);
     // delta is linear over a flat triangle, so centroid values are triangle means and these
     // stresses times the area are the exact spring forces. The pressure is the shared loop's
-    // (kn_h w_e delta_e, loop_pressures), so the totals it returned are these pressures'.
-    r.pressure_mpa[e] = v.kn_h * w[e] * detail::strain_of(v.b_normal + e * 6, u);
+    // (kn_h w_e (delta_e - g_e), loop_pressures: detail::row_strain, g = 0 unless the articular
+    // gap), so the totals it returned are these pressures'.
+    const detail::GapHeads heads{{frame.head_moving[0], frame.head_moving[1], frame.head_moving[2]},
+                                 {frame.head_fixed[0], frame.head_fixed[1], frame.head_fixed[2]}};
+    r.pressure_mpa[e] = v.kn_h * w[e] * detail::row_strain(v, static_cast<int>(e), u, u, heads);
     r.shear_x_mpa[e] = t.ks_h * w[e] * t1.dot(up);
     r.shear_y_mpa[e] = t.ks_h * w[e] * t2.dot(up);
     force += s.area_mm2[e] *
@@ -140,7 +143,8 @@ void fill_outputs(const JointModel& model, const SweepTables& t, const detail::P
     // traction field is quadratic, so the centroid values alone would not be exact).
     const Eigen::Matrix<double, 6, 6> k =
         Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(k_full);
-    const Vec6 wrench = k * r.displacement;
+    // The springs' wrench is K U less the articular gap's load (K_A U = F + gap load).
+    const Vec6 wrench = k * r.displacement - gap_load;
     // Scale by the contact's own extent (RMS distance from its centroid), not by |P - G|, so
     // a distant reference point does not dilute the residual.
     const double extent =
@@ -198,7 +202,7 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
                               bit_words.data() + 2 * words, 1};
   std::vector<double> delta(m, 0.0);
   detail::PoseSums sums;
-  detail::pose_sums_of_weights(v, bits, w.data(), sums);
+  detail::pose_sums_of_weights(v, frame, bits, w.data(), sums);
   detail::PoseTotals totals;
   ContactTrace trace{r};
   detail::pose_iterate(v, frame, bits, sums, w.data(), totals, nullptr, delta.data(), 0, trace);
@@ -218,7 +222,9 @@ ContactResult solve_contact(const JointModel& model, const MechanicsParams& p) {
   load.tail<3>() = (p.force_point_mm - model.pelvis_reference_mm).cross(p.force_n);
   double k_full[36];
   detail::rotated_sum(sums.k_move, sums.k_fix, frame.r, k_full);
-  fill_outputs(model, tables, v, w, p, load, k_full, r);
+  Vec6 gap_load;  // every row is fixed here (unmoved_tables)
+  for (int i = 0; i < 6; ++i) gap_load[i] = sums.gap_fix[i];
+  fill_outputs(model, tables, v, frame, w, p, load, k_full, gap_load, r);
   return r;
 }
 

@@ -9,6 +9,9 @@
 // preset uses lateral 0.44 (the force on the head from the acetabulum points medially; the
 // seed printed that sign). `seed-as-printed` keeps the medial sign for comparison.
 #include "coxa/contact_solver.hpp"
+
+#include <fmt/format.h>
+
 #include "coxa/error.hpp"
 #include "coxa/units.hpp"
 
@@ -76,6 +79,15 @@ void validate(const MechanicsParams& p) {
     throw ConfigError("the load vector or its point of application is not finite");
 }
 
+void check_initial_gap(const MechanicsParams& p, const JointModel& model) {
+  if (p.initial_gap != InitialGap::articular || !model.surface.initial_gap_mm.empty()) return;
+  throw InputError(fmt::format(
+      "contact.initial_gap = \"articular\": the model (mesh kind \"{}\") has no measured articular gap "
+      "per triangle (/model/surface/initial_gap_mm); only models prepared from cartilage-layer "
+      "meshes carry one - use contact.initial_gap = \"closed\"",
+      model.mesh_kind.empty() ? "none (a CT model)" : model.mesh_kind));
+}
+
 MechanicsParams mechanics_params(const Config& config, const JointModel& model) {
   MechanicsParams p;
   p.youngs_modulus_mpa = config.material.youngs_modulus_mpa;
@@ -86,6 +98,8 @@ MechanicsParams mechanics_params(const Config& config, const JointModel& model) 
     p.constant_thickness_mm = config.material.fallback_thickness_mm;
   p.min_thickness_mm = config.material.min_thickness_mm;
   p.springs = config.springs.model;
+  p.initial_gap = config.contact.initial_gap;
+  check_initial_gap(p, model);
   p.dofs = config.dofs.pelvis;
   const ResolvedLoad load = resolve_load(config.load, model);
   p.force_n = load.force_n;

@@ -53,6 +53,7 @@ struct PoseLoop {
   int reverts;        // changes loop_scan_finish reverted
   int ambiguous;      // springs of a boundary tie accepted as converged
   double peak, weighted, contact;  // the pressures' totals
+  GapHeads heads;     // the pose's head centres, for the articular gap of a row (row_gap)
 };
 
 COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseSums& s, bool live,
@@ -75,6 +76,10 @@ COXA_HD void loop_begin(const PoseTablesView& v, const PoseFrame& f, const PoseS
   L.running = live && s.active > 0;
   for (int i = 0; i < 6; ++i) L.u[i] = L.vm[i] = 0.0;
   L.peak = L.weighted = L.contact = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    L.heads.m[i] = f.head_moving[i];
+    L.heads.f[i] = f.head_fixed[i];
+  }
 }
 
 // The zero-stiffness ratio (zero_mode_check.hpp) of the current set's check springs at this
@@ -113,6 +118,15 @@ COXA_HD bool loop_system(const PoseTablesView& v, const PoseFrame& f, const Pose
   for (int i = 0; i < nd; ++i)
     for (int j = 0; j < nd; ++j) a[i * nd + j] = full[i * 6 + j];
   for (int i = 0; i < nd; ++i) b[i] = L.load[i];
+  if (v.cartilage_mm) {
+    // The articular gap's load: T gap_move + gap_fix (T = blockdiag(R, R), as the stiffness).
+    const double* r = f.r;
+    for (int i = 0; i < nd; ++i) {
+      const int bi = i / 3 * 3, ri = i % 3;
+      b[i] += r[ri * 3 + 0] * s.gap_move[bi + 0] + r[ri * 3 + 1] * s.gap_move[bi + 1] +
+              r[ri * 3 + 2] * s.gap_move[bi + 2] + s.gap_fix[i];
+    }
+  }
   return true;
 }
 
@@ -153,7 +167,14 @@ COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop&
                         const double* w, double* delta) {
   double scale = L.scale;
   const Disp6 u = disp_of(L.u), vm = disp_of(L.vm);
-  if (delta && w) {
+  if (delta && w && v.cartilage_mm) {
+    // The articular gap: delta_n - g (row_strain, the one rule), one row at a time.
+    for (int e = e0; e < e1; ++e) {
+      const double d = row_strain(v, e, u, vm, L.heads);
+      delta[e] = d;
+      scale = max_of(scale, w[e] > 0.0 ? fabs(d) : 0.0);
+    }
+  } else if (delta && w) {
     // One loop per frame, so each is a plain dense loop the compiler vectorises.
     const int split = v.n_moving < e0 ? e0 : v.n_moving < e1 ? v.n_moving : e1;
     for (int e = e0; e < split; ++e) {
@@ -173,7 +194,7 @@ COXA_HD void loop_scale(const PoseTablesView& v, const PoseBits& bits, PoseLoop&
       const std::uint32_t c = bits.candidate[wi * bits.stride];
       if (!c) continue;
       const int b0 = wi * 32, b1 = b0 + 32 < e1 ? b0 + 32 : e1;
-      word_strains(v, b0, b1, c, u, vm, [&](int, double d) { scale = max_of(scale, fabs(d)); });
+      word_strains(v, b0, b1, c, u, vm, L.heads, [&](int, double d) { scale = max_of(scale, fabs(d)); });
     }
   }
   L.scale = scale;
@@ -218,14 +239,14 @@ COXA_HD void keep_near(PassTally& t, int e, double a) {
 template <bool kNear>
 COXA_HD void decide_word(const PoseTablesView& v, const PoseBits& bits, PassTally& t, int wi, std::uint32_t c,
                          std::uint32_t act, std::uint32_t above, std::uint32_t holds, const Disp6& u,
-                         const Disp6& vm, const double* delta) {
+                         const Disp6& vm, const GapHeads& h, const double* delta) {
   const int b0 = wi * 32;
   const std::uint32_t nx = (above | (act & holds)) & c;
   std::uint32_t diff = nx ^ act;
   while (diff) {
     const int e = b0 + lowest_bit(diff);
     diff &= diff - 1;
-    const double d = delta ? delta[e] : row_strain(v, e, u, vm);
+    const double d = delta ? delta[e] : row_strain(v, e, u, vm, h);
     ++t.changes;
     t.next_hash ^= v.set_key[e];
     if (fabs(d) > t.worst) {
@@ -271,8 +292,8 @@ COXA_HD void loop_decide(const PoseTablesView& v, const PoseBits& bits, PoseLoop
     if (cached)
       for (int e = b0; e < b1; ++e) mark(e, delta[e]);
     else
-      word_strains(v, b0, b1, c, u, vm, mark);
-    decide_word<false>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm,
+      word_strains(v, b0, b1, c, u, vm, L.heads, mark);
+    decide_word<false>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm, L.heads,
                        cached ? delta : nullptr);
   });
   L.tally = t;
@@ -299,14 +320,14 @@ COXA_HD void loop_scan(const PoseTablesView& v, const PoseBits& bits, PoseLoop& 
   PassTally t = L.tally;
   for_each_candidate_word(v, bits, e0, e1, [&](int wi, std::uint32_t c, int b0, int b1) {
     std::uint32_t above = 0, holds = 0;
-    word_strains(v, b0, b1, c, u, vm, [&](int e, double d) {
+    word_strains(v, b0, b1, c, u, vm, L.heads, [&](int e, double d) {
       const double a = fabs(d);
       scale = max_of(scale, a);
       min_abs = a < min_abs ? a : min_abs;  // a NaN strain is decided alike by both rules
       above |= static_cast<std::uint32_t>(d > 0.0) << (e - b0);
       holds |= static_cast<std::uint32_t>(d >= 0.0) << (e - b0);
     });
-    decide_word<true>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm, nullptr);
+    decide_word<true>(v, bits, t, wi, c, bits.active[wi * bits.stride], above, holds, u, vm, L.heads, nullptr);
   });
   L.scale = scale;
   L.min_abs = min_abs;
@@ -433,7 +454,7 @@ COXA_HD void loop_pressures(const PoseTablesView& v, const PoseFrame& f, const P
       for (int e = b0; e < b1; ++e)
         if ((act >> (e - b0)) & 1u) add(e, delta[e]);
     } else {
-      word_strains(v, b0, b1, act, u, vm, add);  // dense, as in pass 1
+      word_strains(v, b0, b1, act, u, vm, L.heads, add);  // dense, as in pass 1
     }
   }
   L.peak = peak;

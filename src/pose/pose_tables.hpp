@@ -31,6 +31,10 @@ struct PoseTablesView {
   const double* area_mm2 = nullptr;
   const double* thickness_mm = nullptr;  // measured h0; nullptr: h = radial - head radius
   const double* radial0_mm = nullptr;    // |centroid - head centre|, unmoved
+  // contact.initial_gap = "articular": the cartilage c = h0 - g0 of each row (g0 the measured
+  // articular gap), so that the gap at a pose is the measured spring length less c
+  // (row_gap_at); nullptr: "closed", every spring starts touching (g = 0).
+  const double* cartilage_mm = nullptr;
   const double* facing0 = nullptr;       // normal . unit(head centre - centroid), unmoved
   const std::uint64_t* set_key = nullptr;  // Zobrist key per triangle
   const std::int32_t* model_index = nullptr;  // table row -> triangle of the model (fields)
@@ -113,6 +117,22 @@ COXA_HD TriangleGap triangle_gap(const PoseTablesView& v, double hx, double hy, 
   g.measured = v.thickness_mm ? v.thickness_mm[e] + (g.radial - v.radial0_mm[e]) : g.radial - v.head_radius_mm;
   return g;
 }
+// The articular gap g of row e at this pose (contact.initial_gap = "articular"; v.cartilage_mm
+// set): it moves with the spring length exactly as the thickness does, g = measured - c.
+COXA_HD double row_gap_at(const PoseTablesView& v, double hx, double hy, double hz, int e) {
+  return triangle_gap(v, hx, hy, hz, e).measured - v.cartilage_mm[e];
+}
+
+// The femoral head centre in each group's frame (PoseFrame's), for the gap of a row in the
+// strain passes (the loop keeps a copy: the passes are not given the frame).
+struct GapHeads {
+  double m[3], f[3];
+};
+COXA_HD double row_gap(const PoseTablesView& v, const GapHeads& h, int e) {
+  const bool mv = e < v.n_moving;
+  return row_gap_at(v, mv ? h.m[0] : h.f[0], mv ? h.m[1] : h.f[1], mv ? h.m[2] : h.f[2], e);
+}
+
 // The spring weight 1/h for a gap (the constant thickness, if set, instead).
 COXA_HD double weight_of_gap(const PoseTablesView& v, double measured) {
   const double h = v.constant_thickness_mm > 0 ? v.constant_thickness_mm : max_of(measured, v.min_thickness_mm);
@@ -168,16 +188,19 @@ COXA_HD double strain_of(const double* b, const Disp6& x) {
 #endif
   return b[0] * x.x0 + b[1] * x.x1 + b[2] * x.x2 + b[3] * x.x3 + b[4] * x.x4 + b[5] * x.x5;
 }
-COXA_HD double row_strain(const PoseTablesView& v, int e, const Disp6& u, const Disp6& vm) {
+// The strain a decision and a pressure use: delta_n, less the row's articular gap when the
+// option is on (p = k max(0, delta_n - g)).
+COXA_HD double row_strain(const PoseTablesView& v, int e, const Disp6& u, const Disp6& vm, const GapHeads& h) {
   const double* b = v.b_normal + static_cast<long long>(e) * 6;
-  return e < v.n_moving ? strain_of(b, vm) : strain_of(b, u);
+  const double d = e < v.n_moving ? strain_of(b, vm) : strain_of(b, u);
+  return v.cartilage_mm ? d - row_gap(v, h, e) : d;
 }
 
 // Calls fn(e, delta_e) for the rows e of [b0, b1) (within one bit-set word, b0 its first row)
 // whose bit is set in `rows`, in row order, every row against the displacement of its frame.
 template <class Fn>
-COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t rows, const Disp6& u,
-                          const Disp6& vm, Fn&& fn) {
+COXA_HD void word_normal_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t rows, const Disp6& u,
+                                 const Disp6& vm, Fn&& fn) {
   const double* b = v.b_normal + static_cast<long long>(b0) * 6;
   // A whole word of one frame with every row in it (the usual word of a pass: most springs
   // are candidates and stay active) runs without a test and branch per row: the same calls
@@ -204,6 +227,18 @@ COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t
     for (int e = b0; e < b1; ++e, b += 6)
       if ((rows >> (e - b0)) & 1u) fn(e, e < v.n_moving ? strain_of(b, vm) : strain_of(b, u));
   }
+}
+
+// word_normal_strains with the strain of row_strain: delta_n - g with the articular gap (one
+// uniform branch on the table: the closed option runs the loops above unchanged).
+template <class Fn>
+COXA_HD void word_strains(const PoseTablesView& v, int b0, int b1, std::uint32_t rows, const Disp6& u,
+                          const Disp6& vm, const GapHeads& h, Fn&& fn) {
+  if (v.cartilage_mm) {
+    word_normal_strains(v, b0, b1, rows, u, vm, [&](int e, double d) { fn(e, d - row_gap(v, h, e)); });
+    return;
+  }
+  word_normal_strains(v, b0, b1, rows, u, vm, fn);
 }
 
 // Bit sets over the table rows: word i of a set lives at words[i * stride] (stride 1 on the

@@ -53,6 +53,7 @@ detail::PoseTablesView SweepTables::view() const {
   v.area_mm2 = area_mm2.data();
   v.thickness_mm = thickness_mm.empty() ? nullptr : thickness_mm.data();
   v.radial0_mm = radial0_mm.data();
+  v.cartilage_mm = cartilage_mm.empty() ? nullptr : cartilage_mm.data();
   v.facing0 = facing0.data();
   v.set_key = set_key.data();
   v.model_index = model_index.data();
@@ -62,6 +63,7 @@ detail::PoseTablesView SweepTables::view() const {
 SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment,
                                const MechanicsParams& params, const JointSurfaceConfig& config) {
   validate(params);  // config's rules (contact_solver.hpp)
+  check_initial_gap(params, model);
   const JointSurface& s = model.surface;
   const std::size_t n = s.size();
   SweepTables t;
@@ -90,6 +92,10 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
                   &t.radial0_mm, &t.facing0})
     v->resize(n);
   if (!s.thickness_mm.empty()) t.thickness_mm.resize(n);
+  // The articular gap moves with the spring length (detail::row_gap_at): keep what does not
+  // move, the cartilage c = h0 - g0 (a model with a gap has a thickness: validate_joint_model).
+  const bool gap = params.initial_gap == InitialGap::articular;
+  if (gap) t.cartilage_mm.resize(n);
   t.set_key.resize(n);
   for (std::size_t row = 0; row < n; ++row) {
     const auto e = static_cast<std::size_t>(t.model_index[row]);
@@ -109,6 +115,7 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
     t.cx[row] = check.x(), t.cy[row] = check.y(), t.cz[row] = check.z();
     t.area_mm2[row] = s.area_mm2[e];
     if (!t.thickness_mm.empty()) t.thickness_mm[row] = s.thickness_mm[e];
+    if (gap) t.cartilage_mm[row] = s.thickness_mm[e] - s.initial_gap_mm[e];
     const Eigen::Vector3d centroid = s.centroid(e);
     t.radial0_mm[row] = (centroid - model.head_center_mm).norm();
     t.facing0[row] = nn.dot((model.head_center_mm - centroid).normalized());

@@ -16,6 +16,7 @@
 #include <spdlog/sinks/ostream_sink.h>
 #include <spdlog/spdlog.h>
 
+#include "coxa/error.hpp"
 #include "pose/sweep_tables.hpp"
 #include "reference_contact_solver.hpp"
 #include "test_support.hpp"
@@ -116,6 +117,115 @@ TEST(SolverEquivalence, RandomLoadsModelsAndParametersMatchTheDirectSolve) {
   EXPECT_GT(seen[SolveStatus::not_converged], 0);
   EXPECT_GT(reactivating, 0);
   EXPECT_GT(ambiguous, 0);
+}
+
+// `model` with a seeded random articular gap per triangle (contact.initial_gap = "articular"):
+// a smooth part (offset + tilt across the socket, so the first contact is off centre) and a
+// rough part, each of either sign, kept <= the thickness as validate_joint_model requires.
+JointModel with_random_gap(JointModel model, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const double offset = -0.06 + 0.16 * u01(rng), tilt = 0.004 * (2 * u01(rng) - 1), rough = 0.03 * u01(rng);
+  JointSurface& s = model.surface;
+  s.initial_gap_mm.resize(s.size());
+  for (std::size_t e = 0; e < s.size(); ++e) {
+    const double g = offset + tilt * (s.centroid(e) - model.head_center_mm).x() + rough * (2 * u01(rng) - 1);
+    s.initial_gap_mm[e] = std::min(g, s.thickness_mm[e]);
+  }
+  return model;
+}
+
+// The articular gap (p = k max(0, delta_n - g)) against the oracle's independent gap (the
+// model's g directly, the load sum kn A g b rebuilt every pass): seeded random gaps, loads,
+// spring models, DOFs, thicknesses, reference points and update rules.
+TEST(SolverEquivalence, RandomArticularGapsMatchTheDirectSolve) {
+  const std::vector<std::pair<std::string, JointModel>> models = {
+      {"socket 12", socket_model(12, 1.0)},
+      {"ellipsoidal 16", socket_model(16, 1.15)},
+      {"cap", test::cap_model_through_mesh_path(26.0, 25.0, 60.0, 9, "equivalence-gap")},
+  };
+  std::mt19937 rng(20260611);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::map<SolveStatus, int> seen;
+  int partial = 0, overlap = 0, reactivating = 0;
+  for (const auto& [name, model] : models)
+    for (int trial = 0; trial < 16; ++trial) {
+      MechanicsParams p;
+      p.initial_gap = InitialGap::articular;
+      p.springs = u01(rng) < 0.5 ? SpringModel::kawai : SpringModel::normal;
+      p.dofs = u01(rng) < 0.7 ? PelvisDofs::all : PelvisDofs::translation;
+      p.update = u01(rng) < 0.5 ? PruneUpdate::reassemble : PruneUpdate::subtract;
+      p.youngs_modulus_mpa = 5.0 + 20.0 * u01(rng);
+      p.poisson_ratio = 0.3 + 0.18 * u01(rng);
+      if (u01(rng) < 0.25) p.constant_thickness_mm = 0.8 + 2.0 * u01(rng);
+      p.min_thickness_mm = 0.3 + 0.7 * u01(rng);
+      const Eigen::Vector3d dir(0.5 * g(rng), 0.5 * g(rng), u01(rng) < 0.1 ? 1.0 : -1.0);
+      p.force_n = (300.0 + 2500.0 * u01(rng)) * dir.normalized();
+      p.force_point_mm = model.head_center_mm + Eigen::Vector3d(g(rng), g(rng), g(rng));
+      p.contact_tolerance = u01(rng) < 0.25 ? 0.0 : 1e-4;
+      JointModel m = with_random_gap(model, rng);
+      m.pelvis_reference_mm = Eigen::Vector3d(20.0 * g(rng), 20.0 * g(rng), 20.0 * g(rng));
+      const SolveStatus status = expect_equivalent(m, p, name + " gap trial " + std::to_string(trial));
+      ++seen[status];
+      if (status != SolveStatus::ok) continue;
+      const ContactResult r = solve_contact(m, p);
+      partial += std::count(r.active.begin(), r.active.end(), 0) > 0;
+      overlap += *std::min_element(m.surface.initial_gap_mm.begin(), m.surface.initial_gap_mm.end()) < 0;
+      reactivating += r.reactivations > 0;
+      // The gap changes the answer: the closed contact is another one.
+      MechanicsParams closed = p;
+      closed.initial_gap = InitialGap::closed;
+      const ContactResult c = solve_contact(m, closed);
+      if (c.status == SolveStatus::ok)
+        EXPECT_GT(std::abs(c.peak_pressure_mpa - r.peak_pressure_mpa), 1e-6 * r.peak_pressure_mpa);
+    }
+  std::printf("articular gap: %d ok of 48, %d partial, %d with overlap, %d reactivating\n",
+              seen[SolveStatus::ok], partial, overlap, reactivating);
+  EXPECT_GT(seen[SolveStatus::ok], 30);
+  EXPECT_GT(partial, 10);
+  EXPECT_GT(overlap, 5);
+  EXPECT_GT(reactivating, 0);
+}
+
+// With every gap 0 the articular option is the closed one: the same set, iterations and
+// pressures to round-off (the gap at the unmoved pose is h0 + (radial - radial0) - h0, a few
+// 1e-15 mm from 0, so not bit for bit).
+TEST(SolverEquivalence, ZeroArticularGapIsTheClosedContact) {
+  JointModel m = socket_model(12, 1.0);
+  m.surface.initial_gap_mm.assign(m.surface.size(), 0.0);
+  MechanicsParams p;
+  p.force_n = 1500.0 * Eigen::Vector3d(0.2, -0.1, -1.0).normalized();
+  p.force_point_mm = m.head_center_mm;
+  const ContactResult closed = solve_contact(m, p);
+  p.initial_gap = InitialGap::articular;
+  const ContactResult gap = solve_contact(m, p);
+  ASSERT_EQ(closed.status, SolveStatus::ok);
+  ASSERT_EQ(gap.status, SolveStatus::ok);
+  EXPECT_EQ(gap.active, closed.active);
+  EXPECT_EQ(gap.iterations, closed.iterations);
+  EXPECT_GT(std::count(closed.active.begin(), closed.active.end(), 0), 0);  // a real pruning
+  for (std::size_t e = 0; e < m.surface.size(); ++e)
+    EXPECT_NEAR(gap.pressure_mpa[e], closed.pressure_mpa[e], 1e-12 * closed.peak_pressure_mpa) << e;
+  EXPECT_LE((gap.displacement - closed.displacement).norm(), 1e-12 * closed.displacement.norm());
+}
+
+// "articular" on a model without a measured gap is an input error naming the key.
+TEST(SolverEquivalence, ArticularGapNeedsAMeasuredGap) {
+  const JointModel m = socket_model(6, 1.0);
+  ASSERT_TRUE(m.surface.initial_gap_mm.empty());
+  MechanicsParams p;
+  p.force_n = Eigen::Vector3d(0, 0, -1000);
+  p.initial_gap = InitialGap::articular;
+  try {
+    solve_contact(m, p);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("contact.initial_gap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no measured articular gap"), std::string::npos) << e.what();
+  }
+  Config config;
+  config.contact.initial_gap = InitialGap::articular;
+  EXPECT_THROW(mechanics_params(config, m), InputError);
 }
 
 TEST(SolverEquivalence, StatusesOfDegenerateContactsMatchTheDirectSolve) {

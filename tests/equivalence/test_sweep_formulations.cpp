@@ -92,6 +92,41 @@ TEST(SweepFormulation, BatchedEqualsDirectOnSeededRandomPosesAndLoads) {
   }
 }
 
+// The articular gap (contact.initial_gap = "articular") through both CPU paths against the
+// direct solve of each posed model (solve_pose_direct: posed_model's geometry, the gap moved
+// with the thickness, solve_contact): seeded random gaps, poses and loads on a moved fragment.
+TEST(SweepFormulation, ArticularGapEqualsDirectOnSeededRandomPosesGapsAndLoads) {
+  AnalyticHip hip;
+  hip.rings = 18;
+  Case c{prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{}), {}};
+  Cut cut;
+  cut.center_mm = Eigen::Vector3d(0.4, -0.3, 0.5);  // off the head centre: the gap changes
+  c.fragment = cut_fragment(c.model, nullptr, cut);
+  std::mt19937 rng(611);
+  std::uniform_real_distribution<double> angle(-20.0, 20.0), comp(-1.0, 1.0), u01(0.0, 1.0);
+  const JointSurface& s = c.model.surface;
+  for (int trial = 0; trial < 4; ++trial) {
+    // Clearance or overlap, tilted and rough, <= the thickness.
+    const double offset = -0.04 + 0.12 * u01(rng), tilt = 0.003 * comp(rng), rough = 0.02 * u01(rng);
+    c.model.surface.initial_gap_mm.resize(s.size());
+    for (std::size_t e = 0; e < s.size(); ++e)
+      c.model.surface.initial_gap_mm[e] = std::min(
+          offset + tilt * (s.centroid(e) - c.model.head_center_mm).y() + rough * comp(rng), s.thickness_mm[e]);
+    Config config;
+    config.contact.initial_gap = InitialGap::articular;
+    config.springs.model = trial % 2 ? SpringModel::normal : SpringModel::kawai;
+    config.dofs.pelvis = trial % 2 ? PelvisDofs::translation : PelvisDofs::all;
+    config.load.preset = LoadPreset::custom;
+    config.load.multiple_of_body_weight = 2.0 + trial;
+    config.load.direction = Eigen::Vector3d(0.5 * comp(rng), 0.3 * comp(rng), -1.0);
+    std::vector<Pose> poses;
+    for (int i = 0; i < 10; ++i) poses.push_back(Pose{angle(rng), angle(rng), 0.3 * angle(rng), {0, 0, 0}});
+    const MechanicsParams params = mechanics_params(config, c.model);
+    ASSERT_EQ(params.initial_gap, InitialGap::articular);
+    expect_same(c, params, poses);
+  }
+}
+
 TEST(SweepFormulation, RunSweepGivesTheSameChunksEitherWay) {
   AnalyticHip hip;
   hip.rings = 12;

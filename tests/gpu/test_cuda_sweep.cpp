@@ -121,16 +121,27 @@ void for_each_policy(Fn fn) {
     ::unsetenv("COXA_CUDA_KERNEL_POLICY");
 }
 
-// Seeded random sockets, loads, cuts and grids; every trial compared pose by pose.
-void expect_same_on_random_trials(int trials) {
+// Seeded random sockets, loads, cuts and grids; every trial compared pose by pose. With
+// `articular`, each socket also gets a seeded random articular gap (clearance or overlap,
+// tilted and rough) and contact.initial_gap = "articular".
+void expect_same_on_random_trials(int trials, bool articular = false) {
   std::mt19937 rng(20261213);
   std::uniform_real_distribution<double> angle(-30.0, 40.0), comp(-1.0, 1.0), offset(-2.0, 2.0);
   for (int trial = 0; trial < trials; ++trial) {
     AnalyticHip hip;
     hip.rings = 10 + 6 * trial;
     hip.half_angle_deg = 70.0 + 3.0 * trial;
-    const JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
+    JointModel model = prepare_from_meshes(analytic_hip_input(hip), JointSurfaceConfig{});
     Config config;
+    if (articular) {
+      config.contact.initial_gap = InitialGap::articular;
+      const double base = 0.1 * comp(rng), tilt = 0.004 * comp(rng), rough = 0.02 * (1 + comp(rng));
+      JointSurface& s = model.surface;
+      s.initial_gap_mm.resize(s.size());
+      for (std::size_t e = 0; e < s.size(); ++e)
+        s.initial_gap_mm[e] =
+            std::min(base + tilt * (s.centroid(e) - model.head_center_mm).x() + rough * comp(rng), s.thickness_mm[e]);
+    }
     config.dofs.pelvis = trial % 3 == 2 ? PelvisDofs::translation : PelvisDofs::all;
     // Normal-only springs on a spherical socket have a free rotation (zero_stiffness_mode), so
     // they get the translation-only pelvis.
@@ -167,6 +178,12 @@ TEST(CudaSweep, EqualsCpuOnSeededRandomModelsLoadsAndGrids) {
 TEST(CudaSweep, EveryKernelPolicyEqualsCpu) {
   SKIP_WITHOUT_GPU();
   for_each_policy([] { expect_same_on_random_trials(3); });
+}
+
+// The articular gap (p = k max(0, delta_n - g)) in every kernel policy against the CPU.
+TEST(CudaSweep, EveryKernelPolicyEqualsCpuWithTheArticularGap) {
+  SKIP_WITHOUT_GPU();
+  for_each_policy([] { expect_same_on_random_trials(3, true); });
 }
 
 // A load that lifts the pelvis off most of the head: the first pass drops most springs, so the

@@ -70,6 +70,7 @@ void expect_same(const Config& a, const Config& b) {
   EXPECT_EQ(a.material.min_thickness_mm, b.material.min_thickness_mm);
   EXPECT_EQ(a.solver.contact_tolerance, b.solver.contact_tolerance);
   EXPECT_EQ(a.springs.model, b.springs.model);
+  EXPECT_EQ(a.contact.initial_gap, b.contact.initial_gap);
   EXPECT_EQ(a.load.preset, b.load.preset);
   EXPECT_EQ(a.load.body_mass_kg, b.load.body_mass_kg);
   EXPECT_EQ(a.load.multiple_of_body_weight, b.load.multiple_of_body_weight);
@@ -103,6 +104,7 @@ Config non_default_config() {
   c.material.min_thickness_mm = 0.30000000000000004;
   c.solver.contact_tolerance = 2.5e-5;
   c.springs.model = coxa::SpringModel::normal;
+  c.contact.initial_gap = coxa::InitialGap::articular;
   c.load.preset = coxa::LoadPreset::custom;
   c.load.body_mass_kg = 72.35;
   c.load.multiple_of_body_weight = 2.6;
@@ -171,6 +173,20 @@ TEST(Config, EnumNames) {
   EXPECT_EQ(coxa::to_string(coxa::LoadPreset::custom), "custom");
   EXPECT_EQ(coxa::to_string(coxa::PruneUpdate::reassemble), "reassemble");
   EXPECT_EQ(coxa::to_string(coxa::PruneUpdate::subtract), "subtract");
+  EXPECT_EQ(coxa::to_string(coxa::InitialGap::closed), "closed");
+  EXPECT_EQ(coxa::to_string(coxa::InitialGap::articular), "articular");
+}
+
+// contact.initial_gap: "closed" by default, "articular" by key, anything else an error naming
+// the key, the value and the choices.
+TEST(Config, ContactInitialGap) {
+  EXPECT_EQ(Config{}.contact.initial_gap, coxa::InitialGap::closed);
+  EXPECT_EQ(coxa::load_config({}, {"contact.initial_gap=articular"}).contact.initial_gap,
+            coxa::InitialGap::articular);
+  const std::string msg = error_of({}, write_file("gap-bad.toml", "[contact]\ninitial_gap = \"open\"\n"));
+  EXPECT_NE(msg.find("contact.initial_gap"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("open"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("\"closed\", \"articular\""), std::string::npos) << msg;
 }
 
 TEST(Config, FileSetsValues) {
@@ -557,6 +573,8 @@ TEST(Config, ToTomlWritesEveryKeySchemaFirst) {
                                                               "thickness = \"measured\"",
                                                               "fallback_thickness_mm = 4.0",
                                                               "model = \"kawai\"",
+                                                              "[contact]",
+                                                              "initial_gap = \"closed\"",
                                                               "preset = \"seed\"",
                                                               "body_mass_kg = 60.0",
                                                               "point = \"head_center\"",

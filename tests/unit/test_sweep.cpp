@@ -166,6 +166,37 @@ TEST(Sweep, UnmovedPoseEqualsSolveContactOnACtModel) {
   EXPECT_NEAR(all[0].peak_pressure_mpa, direct.peak_pressure_mpa, 1e-12 * direct.peak_pressure_mpa);
 }
 
+// The articular gap in a sweep: on the cap with a uniform clearance every pose of the sweep is
+// the direct solve of the posed model (its gap moved with its thickness), and the clearance
+// lowers the contact area against the closed option's.
+TEST(Sweep, ArticularGapSweepEqualsDirectSolvesOfPosedModels) {
+  JointModel m = cap_model();
+  m.surface.initial_gap_mm.assign(m.surface.size(), 0.02);  // mm of clearance everywhere
+  SweepRequest r = cap_request({-6.0, 0.0, 5.0}, {-4.0, 0.0, 6.0});
+  r.model = &m;
+  r.params.initial_gap = InitialGap::articular;
+  const std::vector<PoseOutcome> all = run_all(r);
+  ASSERT_EQ(all.size(), 9u);
+  SweepRequest closed = r;
+  closed.params.initial_gap = InitialGap::closed;
+  const std::vector<PoseOutcome> closed_all = run_all(closed);
+  int i = 0;
+  for (double a : r.anterior_deg)
+    for (double l : r.lateral_deg) {
+      SCOPED_TRACE(testing::Message() << "pose " << a << ", " << l);
+      const ContactResult d = solve_pose_direct(m, r.fragment, r.params, r.joint_surface, Pose{a, l, 0.0, {0, 0, 0}});
+      ASSERT_EQ(d.status, SolveStatus::ok) << d.message;
+      ASSERT_EQ(all[i].status, SolveStatus::ok);
+      EXPECT_EQ(all[i].iterations, d.iterations);
+      EXPECT_NEAR(all[i].peak_pressure_mpa, d.peak_pressure_mpa, 1e-9 * d.peak_pressure_mpa);
+      EXPECT_NEAR(all[i].mean_pressure_mpa, d.mean_pressure_mpa, 1e-9 * d.mean_pressure_mpa);
+      EXPECT_NEAR(all[i].contact_area_mm2, d.contact_area_mm2, 1e-9 * d.contact_area_mm2);
+      EXPECT_LT(all[i].contact_area_mm2, closed_all[i].contact_area_mm2);
+      EXPECT_GT(all[i].peak_pressure_mpa, closed_all[i].peak_pressure_mpa);
+      ++i;
+    }
+}
+
 // (b) Rotating a concentric socket about the head centre keeps every triangle's joint space,
 // and the peak pressure varies smoothly with the angle.
 TEST(Sweep, RotationAboutTheHeadCentreKeepsThicknessAndIsSmooth) {
