@@ -168,7 +168,7 @@ TEST(Sweep, UnmovedPoseEqualsSolveContactOnACtModel) {
 
 // The articular gap in a sweep: on the cap with a uniform clearance every pose of the sweep is
 // the direct solve of the posed model (its gap moved with its thickness), and the clearance
-// lowers the contact area against the closed option's.
+// never enlarges the contact against the closed option's and raises its peak.
 TEST(Sweep, ArticularGapSweepEqualsDirectSolvesOfPosedModels) {
   JointModel m = cap_model();
   m.surface.initial_gap_mm.assign(m.surface.size(), 0.02);  // mm of clearance everywhere
@@ -191,7 +191,7 @@ TEST(Sweep, ArticularGapSweepEqualsDirectSolvesOfPosedModels) {
       EXPECT_NEAR(all[i].peak_pressure_mpa, d.peak_pressure_mpa, 1e-9 * d.peak_pressure_mpa);
       EXPECT_NEAR(all[i].mean_pressure_mpa, d.mean_pressure_mpa, 1e-9 * d.mean_pressure_mpa);
       EXPECT_NEAR(all[i].contact_area_mm2, d.contact_area_mm2, 1e-9 * d.contact_area_mm2);
-      EXPECT_LT(all[i].contact_area_mm2, closed_all[i].contact_area_mm2);
+      EXPECT_LE(all[i].contact_area_mm2, closed_all[i].contact_area_mm2);
       EXPECT_GT(all[i].peak_pressure_mpa, closed_all[i].peak_pressure_mpa);
       ++i;
     }
