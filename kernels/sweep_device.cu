@@ -168,6 +168,7 @@ DeviceSweep::DeviceSweep(int device, const detail::PoseTablesView& h, std::size_
   v.thickness_mm = m.device_copy(h.thickness_mm, n);
   v.radial0_mm = m.device_copy(h.radial0_mm, n);
   v.cartilage_mm = m.device_copy(h.cartilage_mm, n);  // nullptr unless the articular gap
+  v.max_length_mm = m.device_copy(h.max_length_mm, n);  // nullptr unless the model has a gap
   v.facing0 = m.device_copy(h.facing0, n);
   v.set_key = m.device_copy(h.set_key, n);
   v.model_index = m.device_copy(h.model_index, n);

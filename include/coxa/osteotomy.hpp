@@ -68,6 +68,11 @@ Fragment cut_fragment(const JointModel& model, LabelVolume* labels, const Cut& c
 double moved_thickness(const JointModel& model, std::size_t e, const Eigen::Vector3d& moved_centroid,
                        const JointSurfaceConfig& config);
 
+// The longest spring triangle e may have at a pose and still be on the femoral articular
+// surface: max_gap_mm, plus its cartilage (thickness - initial gap) when the model comes from
+// cartilage layers - there max_gap_mm bounds the articular gap, not the bone-to-bone length.
+double spring_length_limit_mm(const JointModel& model, std::size_t e, const JointSurfaceConfig& config);
+
 // Whether triangle e, moved to centroid c with normal n, still faces the femoral head: its
 // normal within max_normal_angle_deg of the direction to the head centre, or no further from
 // it than in the unmoved model.

@@ -57,6 +57,11 @@ struct PhantomMeshes {
   TriangleMesh pelvis, femur;
 };
 inline constexpr int k_phantom_mesh_dilation_voxels = 2;
+inline constexpr int k_phantom_mesh_smoothing_passes = 10;  // taubin_smooth (mesh_smoothing.hpp)
+// Half height between the phantom's cortical bone and the joint's soft tissue: the iso-value at
+// which the surfaces lie where the construction put them (a lower one, as a tool's bone
+// threshold of 200 HU, moves each about 0.75 mm into the joint space; docs/physics.md).
+double phantom_bone_surface_hu();
 PhantomMeshes make_phantom_meshes(const HuVolume& ct, const LabelVolume& labels, double iso_hu,
                                   const Eigen::Vector3d& hip_center_lps,
                                   double crop_half_width_mm);

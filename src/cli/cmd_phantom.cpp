@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 #include "cli/commands.hpp"
 #include "io/json_writer.hpp"
@@ -20,6 +21,7 @@ namespace {
 struct PhantomOptions {
   std::string out, format = "dicom", side = "right", size = "medium";
   std::string meshes;  // a folder for pelvis.stl and femur.stl, or empty
+  std::optional<double> mesh_iso_hu;  // empty: phantom_bone_surface_hu()
   double lce_deg = 25.0, anteversion_deg = 15.0, head_radius_mm = 24.0, joint_space_mm = 3.5;
   double noise_hu = 20.0;
   std::uint64_t seed = 1;
@@ -78,8 +80,8 @@ MeshFiles write_meshes(const PhantomSpec& spec, const HuVolume& volume, const Ph
 
 int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
   const auto t0 = std::chrono::steady_clock::now();
-  // The config only matters to the meshes (their iso-value), but a bad --set is an error either way.
-  const Config config = resolve_config(g);
+  // The phantom takes no config, but a bad --set is an error all the same.
+  (void)resolve_config(g);
   PhantomTruth truth;
   const PhantomSpec spec = spec_from(o);
   const HuVolume volume = make_phantom(spec, &truth);
@@ -87,10 +89,11 @@ int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
   else if (o.format == "nifti") write_nifti(volume, o.out);
   else write_metaimage(volume, o.out);
   MeshFiles meshes;
+  const double iso_hu = o.mesh_iso_hu.value_or(phantom_bone_surface_hu());
   if (!o.meshes.empty()) {
-    meshes = write_meshes(spec, volume, truth, o.meshes, config.segmentation.bone_threshold_hu);
+    meshes = write_meshes(spec, volume, truth, o.meshes, iso_hu);
     spdlog::info("wrote the bone surfaces at {} HU: {} ({} triangles), {} ({} triangles)",
-                 config.segmentation.bone_threshold_hu, meshes.pelvis, meshes.pelvis_triangles,
+                 iso_hu, meshes.pelvis, meshes.pelvis_triangles,
                  meshes.femur, meshes.femur_triangles);
   }
   const double seconds =
@@ -112,7 +115,7 @@ int run_phantom(const PhantomOptions& o, const GlobalOptions& g) {
         .str("femur_mesh", meshes.femur)
         .num("pelvis_triangles", static_cast<double>(meshes.pelvis_triangles))
         .num("femur_triangles", static_cast<double>(meshes.femur_triangles))
-        .num("mesh_iso_hu", config.segmentation.bone_threshold_hu);
+        .num("mesh_iso_hu", iso_hu);
   j.num("seconds", seconds);
   print_json(g, j.text());
   return 0;
@@ -141,7 +144,12 @@ void register_phantom(CLI::App& app, GlobalOptions& global, std::function<int()>
   cmd->add_option("--seed", o->seed, "Noise seed (same seed, same volume)");
   cmd->add_option("--meshes", o->meshes,
                   "Also write the bone surfaces as binary STL in LPS: DIR/pelvis.stl and "
-                  "DIR/femur.stl, at segmentation.bone_threshold_hu, within 45 mm of the head");
+                  "DIR/femur.stl, within 45 mm of the head, faired as a segmentation tool exports them");
+  cmd->add_option("--mesh-iso-hu", o->mesh_iso_hu,
+                  "Iso-value of the --meshes surfaces, HU (default: half height between the "
+                  "phantom's cortex and soft tissue, where its bones' surfaces are; a tool's bone "
+                  "threshold such as 200 moves each surface about 0.75 mm into the joint)")
+      ->check(CLI::Range(-1000.0, 3000.0));
   cmd->add_option("--size", o->size,
                   "small (128^2 x 112 at 1 mm) | medium (200^2 x 180 at 0.75 mm) | full "
                   "(512^2 x 250 at 0.75 mm)")

@@ -91,8 +91,10 @@ SphereFit fit_bone_head(const TriangleMesh& femur, const TriangleMesh& acetabulu
   Eigen::Vector3d toward_socket = Eigen::Vector3d::Zero();
   for (const auto& v : seed) toward_socket += v;
   toward_socket = (toward_socket / static_cast<double>(seed.size()) - fit.center_mm).normalized();
-  for (int pass = 0; pass < 3; ++pass) {
-    const double band = std::max(1.0, 0.08 * fit.radius_mm);
+  // Each refit narrows the band to three times the last fit's rms (at most 8 % of the radius,
+  // at least 0.5 mm), so the neck's flare and the fovea's pit drop out as the fit settles.
+  for (int pass = 0; pass < 5; ++pass) {
+    const double band = std::clamp(3.0 * fit.rms_residual_mm, 0.5, 0.08 * fit.radius_mm);
     std::vector<Eigen::Vector3d> near;
     for (const auto& v : femur.vertices_mm) {
       const Eigen::Vector3d d = v - fit.center_mm;

@@ -7,6 +7,8 @@
 
 #include "coxa/error.hpp"
 #include "coxa/iso_surface.hpp"
+#include "imaging/phantom_detail.hpp"
+#include "coxa/mesh_smoothing.hpp"
 #include "coxa/phantom.hpp"
 
 namespace coxa {
@@ -68,6 +70,17 @@ LabelVolume dilated_mask(const LabelVolume& labels, std::uint8_t bone, int radiu
   return m;
 }
 
+// Whether every voxel within chessboard distance `radius` of (i, j, k) carries `bone`.
+bool deep_inside(const LabelVolume& labels, std::int64_t i, std::int64_t j, std::int64_t k,
+                 std::uint8_t bone, int radius) {
+  for (std::int64_t dk = -radius; dk <= radius; ++dk)
+    for (std::int64_t dj = -radius; dj <= radius; ++dj)
+      for (std::int64_t di = -radius; di <= radius; ++di)
+        if (!labels.geometry.inside(i + di, j + dj, k + dk) || labels.at(i + di, j + dj, k + dk) != bone)
+          return false;
+  return true;
+}
+
 template <typename T, typename U>
 Volume<U> crop(const Volume<T>& v, const IndexBox& b) {
   Volume<U> out;
@@ -84,6 +97,10 @@ Volume<U> crop(const Volume<T>& v, const IndexBox& b) {
 
 }  // namespace
 
+double phantom_bone_surface_hu() {
+  return 0.5 * (static_cast<double>(phantom_detail::hu_cortical) + phantom_detail::hu_fluid);
+}
+
 PhantomMeshes make_phantom_meshes(const HuVolume& ct, const LabelVolume& labels, double iso_hu,
                                   const Eigen::Vector3d& hip_center_lps,
                                   double crop_half_width_mm) {
@@ -97,12 +114,26 @@ PhantomMeshes make_phantom_meshes(const HuVolume& ct, const LabelVolume& labels,
     throw InputError(fmt::format("phantom meshes: the crop half-width is {} mm; expected 0 (no "
                                  "crop) or a positive number", crop_half_width_mm));
   const IndexBox box = crop_box(ct.geometry, hip_center_lps, crop_half_width_mm);
-  const FloatVolume field = crop<std::int16_t, float>(ct, box);
+  FloatVolume field = crop<std::int16_t, float>(ct, box);
+  // A tool exports the surface of the filled bone: trabecular bone below the iso-value must not
+  // give the cortex an inner surface, so the bones' interiors (a voxel and more inside their
+  // labels, clear of the blurred edge) are raised to cortical bone.
+  for (std::int64_t k = box.lo[2]; k <= box.hi[2]; ++k)
+    for (std::int64_t j = box.lo[1]; j <= box.hi[1]; ++j)
+      for (std::int64_t i = box.lo[0]; i <= box.hi[0]; ++i) {
+        const std::uint8_t bone = labels.at(i, j, k);
+        if (bone == label_background || !deep_inside(labels, i, j, k, bone, 1)) continue;
+        float& v = field.data[static_cast<std::size_t>(field.geometry.index(i - box.lo[0], j - box.lo[1], k - box.lo[2]))];
+        v = std::max(v, phantom_detail::hu_cortical);
+      }
   PhantomMeshes out;
   for (const std::uint8_t bone : {std::uint8_t{label_pelvis}, std::uint8_t{label_femur}}) {
     const LabelVolume mask =
         crop<std::uint8_t, std::uint8_t>(dilated_mask(labels, bone, k_phantom_mesh_dilation_voxels), box);
-    (bone == label_pelvis ? out.pelvis : out.femur) = extract_iso_surface(field, iso_hu, {&mask, 1});
+    TriangleMesh& m = bone == label_pelvis ? out.pelvis : out.femur;
+    m = extract_iso_surface(field, iso_hu, {&mask, 1});
+    // As a segmentation tool exports it: faired, so a voxel's facets are not in the normals.
+    taubin_smooth(m, k_phantom_mesh_smoothing_passes);
   }
   return out;
 }

@@ -51,6 +51,12 @@ double moved_thickness(const JointModel& model, std::size_t e, const Eigen::Vect
   return s.thickness_mm[e] + (r_moved - r0);
 }
 
+double spring_length_limit_mm(const JointModel& model, std::size_t e, const JointSurfaceConfig& config) {
+  const JointSurface& s = model.surface;
+  return s.initial_gap_mm.empty() ? config.max_gap_mm
+                                  : config.max_gap_mm + (s.thickness_mm[e] - s.initial_gap_mm[e]);
+}
+
 bool still_faces_head(const JointModel& model, std::size_t e, const Eigen::Vector3d& c,
                       const Eigen::Vector3d& n, const JointSurfaceConfig& config) {
   const JointSurface& s = model.surface;
@@ -105,7 +111,7 @@ JointModel posed_model(const JointModel& model, const Fragment& fragment, const 
     // thickness, the gap to the head sphere. A triangle has left the femoral articular
     // surface when that thickness leaves (0, max_gap_mm] or it no longer faces the head.
     const double h = moved_thickness(model, e, c, config);
-    if (!(h > 0.0) || h > config.max_gap_mm) continue;
+    if (!(h > 0.0) || h > spring_length_limit_mm(model, e, config)) continue;
     if (!still_faces_head(model, e, c, n, config)) continue;
     std::array<std::int32_t, 3> tri{};
     for (int k = 0; k < 3; ++k) tri[k] = vertex(s.triangles[e][k], moves);

@@ -35,6 +35,11 @@ struct PoseTablesView {
   // articular gap), so that the gap at a pose is the measured spring length less c
   // (row_gap_at); nullptr: "closed", every spring starts touching (g = 0).
   const double* cartilage_mm = nullptr;
+  // Models from cartilage layers: the longest spring each row may reach at a pose and still be
+  // on the articular surface, max_gap_mm + its cartilage (h0 - g0): the joint space that
+  // max_gap_mm bounds is the articular gap there, not the bone-to-bone length (physics.md,
+  // "Models from meshes"); nullptr: every row's limit is max_gap_mm.
+  const double* max_length_mm = nullptr;
   const double* facing0 = nullptr;       // normal . unit(head centre - centroid), unmoved
   const std::uint64_t* set_key = nullptr;  // Zobrist key per triangle
   const std::int32_t* model_index = nullptr;  // table row -> triangle of the model (fields)
@@ -143,7 +148,8 @@ COXA_HD double weight_at(const PoseTablesView& v, double hx, double hy, double h
   // Turned away: n.d / |d| < cos limit, compared as n.d < limit |d| (no FP64 division; a
   // zero |d| keeps the triangle either way, as the quotient's NaN did).
   const double facing_times_radial = v.nx[e] * g.dx + v.ny[e] * g.dy + v.nz[e] * g.dz;
-  const bool keep = g.measured > 0.0 && g.measured <= v.max_gap_mm &&
+  const double limit = v.max_length_mm ? v.max_length_mm[e] : v.max_gap_mm;
+  const bool keep = g.measured > 0.0 && g.measured <= limit &&
                     !(facing_times_radial < min_of(v.cos_max_normal, v.facing0[e] - 1e-12) * g.radial);
   return keep ? weight_of_gap(v, g.measured) : 0.0;
 }

@@ -54,6 +54,7 @@ detail::PoseTablesView SweepTables::view() const {
   v.thickness_mm = thickness_mm.empty() ? nullptr : thickness_mm.data();
   v.radial0_mm = radial0_mm.data();
   v.cartilage_mm = cartilage_mm.empty() ? nullptr : cartilage_mm.data();
+  v.max_length_mm = max_length_mm.empty() ? nullptr : max_length_mm.data();
   v.facing0 = facing0.data();
   v.set_key = set_key.data();
   v.model_index = model_index.data();
@@ -96,6 +97,8 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
   // move, the cartilage c = h0 - g0 (a model with a gap has a thickness: validate_joint_model).
   const bool gap = params.initial_gap == InitialGap::articular;
   if (gap) t.cartilage_mm.resize(n);
+  const bool has_gap = !s.initial_gap_mm.empty();
+  if (has_gap) t.max_length_mm.resize(n);
   t.set_key.resize(n);
   for (std::size_t row = 0; row < n; ++row) {
     const auto e = static_cast<std::size_t>(t.model_index[row]);
@@ -116,6 +119,7 @@ SweepTables build_sweep_tables(const JointModel& model, const Fragment& fragment
     t.area_mm2[row] = s.area_mm2[e];
     if (!t.thickness_mm.empty()) t.thickness_mm[row] = s.thickness_mm[e];
     if (gap) t.cartilage_mm[row] = s.thickness_mm[e] - s.initial_gap_mm[e];
+    if (has_gap) t.max_length_mm[row] = spring_length_limit_mm(model, e, config);
     const Eigen::Vector3d centroid = s.centroid(e);
     t.radial0_mm[row] = (centroid - model.head_center_mm).norm();
     t.facing0[row] = nn.dot((model.head_center_mm - centroid).normalized());

@@ -24,6 +24,7 @@ struct SweepTables {
   std::vector<double> ox, oy, oz, nx, ny, nz, cx, cy, cz;
   std::vector<double> area_mm2, thickness_mm, radial0_mm, facing0;
   std::vector<double> cartilage_mm;  // h0 - g0 per row: contact.initial_gap = "articular" only
+  std::vector<double> max_length_mm;  // max_gap_mm + h0 - g0 per row: models with a gap only
   std::vector<std::uint64_t> set_key;
   std::vector<std::int32_t> model_index;
   detail::PoseTablesView scalars;  // the scalar parameters (pointers unset)

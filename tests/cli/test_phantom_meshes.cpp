@@ -57,8 +57,8 @@ std::vector<double> roof_radii(const TriangleMesh& m, const Eigen::Vector3d& c, 
 TEST(PhantomMeshes, CliWritesClosedBoneSurfacesWhereTheBlurredEdgeCrossesTheThreshold) {
   const auto dir = test::scratch_dir("phantom-meshes");
   ASSERT_EQ(test::run_coxa("phantom --lce 15 --size medium --format nifti --out " +
-                           (dir / "ct.nii.gz").string() + " --meshes " + (dir / "meshes").string(),
-                           (dir / "log.txt").string()),
+                           (dir / "ct.nii.gz").string() + " --meshes " + (dir / "meshes").string() +
+                           " --mesh-iso-hu 200", (dir / "log.txt").string()),
             0);
   const TriangleMesh pelvis = read_mesh(dir / "meshes" / "pelvis.stl");
   const TriangleMesh femur = read_mesh(dir / "meshes" / "femur.stl");
@@ -76,7 +76,7 @@ TEST(PhantomMeshes, CliWritesClosedBoneSurfacesWhereTheBlurredEdgeCrossesTheThre
   EXPECT_GT(mesh_enclosed_volume_mm3(femur), 0);
 
   // Where the surfaces lie: the phantom's construction (PhantomTruth, same spec as the CLI's
-  // medium size) and the closed form of a blurred step edge at the 200 HU default threshold.
+  // medium size) and the closed form of a blurred step edge at a tool's 200 HU threshold.
   PhantomSpec spec;
   spec.lce_deg = 15;
   spec.nx = spec.ny = 200;
@@ -157,6 +157,9 @@ TEST(PhantomMeshes, BoneSurfaceMeshModelAgreesWithTheCtModel) {
   ASSERT_FALSE(std::isnan(from_mesh.lce_deg)) << "the mesh model has no coverage (LCE)";
   EXPECT_NEAR(from_mesh.lce_deg, from_ct.lce_deg, 2.0);
   EXPECT_NEAR(from_ct.lce_deg, 15.0, 2.0);  // and the CT path reads the phantom's LCE
+  // The exported surfaces are the construction's (half-height iso-value, filled bones): the
+  // head found on the whole-femur mesh is the phantom's head (radius 24 mm).
+  EXPECT_NEAR(from_mesh.head_radius_mm, 24.0, 0.15);
 }
 
 }  // namespace

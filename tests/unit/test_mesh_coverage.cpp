@@ -335,6 +335,7 @@ TEST(MeshCoverage, VisibleHumanFemaleRightHip) {
   rq.femoral_head = head.string();
   rq.side = "right";
   rq.mesh_frame = "ras";
+  rq.mesh_kind = "cartilage";
   rq.out = (dir / "model.h5").string();
   pipeline::prepare_mesh(rq, Config{});
   JointModel m = read_model(h5::File::open_read(dir / "model.h5"));

@@ -101,7 +101,12 @@ fs::path cap_model_file() {
         test::scratch_dir("sweep-cap-" + std::to_string(static_cast<long>(::getpid()))) / "model.h5";
     h5::File f = h5::File::create(p);
     write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
-    write_model(f, cap_model());
+    // Without the pelvis surface (and so without coverage): a 60-degree cap's LCE of 60 degrees
+    // would leave no pose under sweep.lce_deg_max, and these tests are about the sweep's files.
+    JointModel m = cap_model();
+    m.pelvis_surface_mm = TriangleMesh{};
+    m.coverage.reset();
+    write_model(f, m);
     return p;
   }();
   return path;
