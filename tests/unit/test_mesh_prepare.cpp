@@ -170,8 +170,8 @@ void transform(MeshPrepareInput& in, const Eigen::Vector3d& scale) {
     for (auto& v : m->vertices_mm) v = v.cwiseProduct(scale);
 }
 
-TEST(MeshPrepare, WrongFramesAreRefusedWithTheAxisThatLooksWrong) {
-  const MeshPrepareInput good = layers(27.0, 25.6, 23.3, 21.5, 20);
+// A mirrored and an upside-down copy of a good hip are refused, each naming its axis.
+void expect_mirror_and_flip_refused(const MeshPrepareInput& good) {
   EXPECT_EQ(refusal(good), "");
   MeshPrepareInput mirrored = good;
   transform(mirrored, {-1, 1, 1});
@@ -179,6 +179,11 @@ TEST(MeshPrepare, WrongFramesAreRefusedWithTheAxisThatLooksWrong) {
   MeshPrepareInput flipped = good;
   transform(flipped, {1, 1, -1});
   EXPECT_NE(refusal(flipped).find("opens superiorly"), std::string::npos) << refusal(flipped);
+}
+
+TEST(MeshPrepare, WrongFramesAreRefusedWithTheAxisThatLooksWrong) {
+  const MeshPrepareInput good = layers(27.0, 25.6, 23.3, 21.5, 20);
+  expect_mirror_and_flip_refused(good);
   MeshPrepareInput other_side = good;
   other_side.side = Side::left;
   const std::string text = refusal(other_side);
@@ -253,12 +258,7 @@ TEST(MeshPrepare, RealHipCartilageLayersGiveBoneToBoneLengthAndAPlausiblePressur
 TEST(MeshPrepare, RealHipMirroredOrFlippedIsRefused) {
   COXA_REAL_DATA_OR_SKIP(dir, "visible-human-female-right-hip");
   const MeshPrepareInput good = vhf(dir);
-  MeshPrepareInput mirrored = good;
-  transform(mirrored, {-1, 1, 1});
-  EXPECT_NE(refusal(mirrored).find("opens medially"), std::string::npos) << refusal(mirrored);
-  MeshPrepareInput flipped = good;
-  transform(flipped, {1, 1, -1});
-  EXPECT_NE(refusal(flipped).find("opens superiorly"), std::string::npos) << refusal(flipped);
+  expect_mirror_and_flip_refused(good);
   MeshPrepareInput as_lps = good;
   as_lps.frame = MeshFrame::lps;
   EXPECT_NE(refusal(as_lps).find("--mesh-frame ras"), std::string::npos) << refusal(as_lps);
