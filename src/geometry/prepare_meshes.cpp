@@ -29,13 +29,15 @@ TriangleMesh mesh_to_lps(const TriangleMesh& in, MeshFrame frame) {
 
 // The hits of the line o + t d with a mesh for t in (t_from, t_to], nearest first, from the
 // index's bins around `probe` (a hit on an edge that two triangles share counts once).
+// `exhaustive` tests every triangle (for lines that leave the probe's bins: an oblique spring's
+// hits lie degrees away from its centroid's direction).
 std::vector<double> hits_along(const DirectionalIndex& index, const Eigen::Vector3d& o,
                                const Eigen::Vector3d& d, const Eigen::Vector3d& probe,
-                               double t_from, double t_to) {
+                               double t_from, double t_to, bool exhaustive = false) {
   std::vector<double> hits;
   double t = t_from;
   for (int i = 0; i < 8; ++i) {
-    const auto h = index.first_hit(o, d, probe, t);
+    const auto h = index.first_hit(o, d, probe, t, exhaustive);
     if (!h || *h > t_to) break;
     hits.push_back(*h);
     t = *h + 1e-6;
@@ -175,14 +177,16 @@ JointModel prepare_from_meshes(const MeshPrepareInput& input, const JointSurface
       r.h = hits.empty() ? 0.0 : hits.front();
       return r;
     }
-    const std::vector<double> behind = hits_along(occluders, c, -n, c, 1e-6, config.max_gap_mm);
+    std::vector<double> behind = hits_along(occluders, c, -n, c, 1e-6, config.max_gap_mm);
+    if (behind.empty()) behind = hits_along(occluders, c, -n, c, 1e-6, config.max_gap_mm, true);
     if (behind.empty()) {
       r.outcome = SpringLength::no_bone_side;
       return r;
     }
     r.acetabular_layer = behind.front();
-    const std::vector<double> ahead =
-        hits_along(*head_index, c, n, c, -r.acetabular_layer, config.max_gap_mm + 2.0 * radius);
+    const double reach = config.max_gap_mm + 2.0 * radius;
+    std::vector<double> ahead = hits_along(*head_index, c, n, c, -r.acetabular_layer, reach);
+    if (ahead.size() < 2) ahead = hits_along(*head_index, c, n, c, -r.acetabular_layer, reach, true);
     if (ahead.size() < 2) {
       r.outcome = SpringLength::no_head_below;
       return r;

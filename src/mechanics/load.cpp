@@ -80,10 +80,14 @@ void validate(const MechanicsParams& p) {
 }
 
 void check_initial_gap(const MechanicsParams& p, const JointModel& model) {
-  if (p.initial_gap != InitialGap::articular || !model.surface.initial_gap_mm.empty()) return;
+  // A surface without triangles (a pose that dropped them all) has nothing to lack: its solve
+  // reports no_springs, as every backend does.
+  if (p.initial_gap != InitialGap::articular || !model.surface.initial_gap_mm.empty() ||
+      model.surface.size() == 0)
+    return;
   throw InputError(fmt::format(
       "contact.initial_gap = \"articular\": the model (mesh kind \"{}\") has no measured articular gap "
-      "per triangle (/model/surface/initial_gap_mm); only models prepared from cartilage-layer "
+      "per triangle (/model/joint_surface/initial_gap_mm); only models prepared from cartilage-layer "
       "meshes carry one - use contact.initial_gap = \"closed\"",
       model.mesh_kind.empty() ? "none (a CT model)" : model.mesh_kind));
 }

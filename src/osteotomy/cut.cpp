@@ -89,6 +89,7 @@ JointModel posed_model(const JointModel& model, const Fragment& fragment, const 
   t.normal.clear();
   t.area_mm2.clear();
   t.thickness_mm.clear();
+  t.initial_gap_mm.clear();
   if (kept) kept->assign(s.size(), 0);
   std::vector<std::int32_t> map_fixed(s.vertices_mm.size(), -1), map_moved(s.vertices_mm.size(), -1);
   auto vertex = [&](std::int32_t v, bool moves) {
@@ -119,6 +120,9 @@ JointModel posed_model(const JointModel& model, const Fragment& fragment, const 
     t.normal.push_back(n);
     t.area_mm2.push_back(s.area_mm2[e]);  // rigid motion keeps the area
     t.thickness_mm.push_back(h);
+    // The articular gap moves with the spring length; the cartilage h - g does not (the sweep's
+    // rule, detail::row_gap_at).
+    if (!s.initial_gap_mm.empty()) t.initial_gap_mm.push_back(h - (s.thickness_mm[e] - s.initial_gap_mm[e]));
     if (kept) (*kept)[e] = 1;
   }
   // Recompute areas from the moved vertices so validate() holds to rounding.

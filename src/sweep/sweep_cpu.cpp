@@ -26,18 +26,8 @@ ContactResult solve_pose_direct(const JointModel& model, const Fragment& fragmen
                                 const Pose& pose, std::vector<std::uint8_t>* kept) {
   std::vector<std::uint8_t> local;
   std::vector<std::uint8_t>& k = kept ? *kept : local;
-  JointModel posed = posed_model(model, fragment, pose, config, &k);
-  // posed_model moves the thickness with the radial distance and leaves the articular gap as it
-  // was; the gap moves with it (the cartilage h - g does not change: detail::row_gap_at, the
-  // sweep's rule), so the kept triangles get g = h(pose) - (h0 - g0).
-  const JointSurface& s0 = model.surface;
-  if (!s0.initial_gap_mm.empty()) {
-    std::vector<double> gap;
-    gap.reserve(posed.surface.size());
-    for (std::size_t e = 0; e < s0.size(); ++e)
-      if (k[e]) gap.push_back(posed.surface.thickness_mm[gap.size()] - (s0.thickness_mm[e] - s0.initial_gap_mm[e]));
-    posed.surface.initial_gap_mm = std::move(gap);
-  }
+  // posed_model moves the thickness and the articular gap with the radial distance.
+  const JointModel posed = posed_model(model, fragment, pose, config, &k);
   ContactResult r = solve_contact(posed, params);
   // Per-triangle arrays back on the original triangles (dropped ones carry zeros).
   auto expand = [&](std::vector<double>& values) {
