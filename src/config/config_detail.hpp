@@ -2,12 +2,24 @@
 #pragma once
 #include <toml++/toml.h>
 
+#include <cstddef>
+#include <cstdint>
 #include <map>
 #include <string>
 
 #include "coxa/config.hpp"
 
 namespace coxa::config_detail {
+
+// The largest config file read (1 MiB): a whole config with comments is a few kB, so a larger
+// file is not a config; refused (exit 2) before it is read.
+inline constexpr std::uintmax_t kMaxConfigFileBytes = 1u << 20;
+// The most characters of a value (or of an override's text) an error message quotes: a 50 MB
+// string must not be echoed to stderr whole.
+inline constexpr std::size_t kMaxQuotedChars = 80;
+
+// `text` cut to kMaxQuotedChars, ending in "... (N characters)" when cut.
+std::string clip(const std::string& text);
 
 // Where each key got its value, so a range error found after everything is merged can still
 // say which file line or which --set override to fix. Key: "section.key"; value: "cfg.toml:12"

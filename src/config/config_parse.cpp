@@ -31,20 +31,27 @@ struct Ctx {
 
 // The value as the user would have written it. toml++'s own printer uses 'single quotes' and
 // "[ 1, 2 ]"; messages should quote values the way the docs and examples do.
-std::string repr(const toml::node& n) {
+std::string repr_whole(const toml::node& n) {
   if (const auto* s = n.as_string()) return quote(s->get());
   if (const auto* i = n.as_integer()) return fmt::format("{}", i->get());
   if (const auto* f = n.as_floating_point()) return fmt::format("{}", f->get());
   if (const auto* b = n.as_boolean()) return b->get() ? "true" : "false";
   if (const auto* a = n.as_array()) {
     std::string out = "[";
-    for (const toml::node& e : *a) out += (out.size() > 1 ? ", " : "") + repr(e);
+    for (const toml::node& e : *a) {
+      out += (out.size() > 1 ? ", " : "") + repr_whole(e);
+      // Why: a 30 MB array is quoted clipped anyway; stop building it once past the clip.
+      if (out.size() > kMaxQuotedChars) return out + fmt::format(", ... ({} elements)", a->size());
+    }
     return out + "]";
   }
   std::ostringstream os;
   n.visit([&os](const auto& v) { os << v; });
   return os.str();
 }
+
+// Clipped to kMaxQuotedChars: a message names the value, it does not echo megabytes.
+std::string repr(const toml::node& n) { return clip(repr_whole(n)); }
 
 std::string type_name(const toml::node& n) {
   std::ostringstream os;
@@ -262,7 +269,7 @@ const std::vector<Section>& sections() {
 std::string where(const Source& source, const toml::node& n) {
   const auto line = n.source().begin.line;
   if (source.is_file && line > 0) return fmt::format("{}:{}", source.name, line);
-  return source.name;
+  return clip(source.name);
 }
 
 }  // namespace

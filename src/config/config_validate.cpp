@@ -10,6 +10,7 @@
 #include "config/config_detail.hpp"
 #include "coxa/config.hpp"
 #include "coxa/error.hpp"
+#include "coxa/sweep_limits.hpp"
 
 namespace coxa {
 namespace {
@@ -138,7 +139,7 @@ void check_osteotomy(const Checker& check, const OsteotomyConfig& o) {
     check.fail("osteotomy.cut",
                fmt::format("osteotomy.cut = \"{}\" is not valid: expected one of \"sphere\", "
                            "\"plane\", \"cylinder\"",
-                           o.cut));
+                           config_detail::clip(o.cut)));
   }
   check.range("osteotomy.radius_mm", o.radius_mm, excl(0), incl(200));
   if (o.center_mm) {
@@ -150,6 +151,20 @@ void check_osteotomy(const Checker& check, const OsteotomyConfig& o) {
 void check_sweep(const Checker& check, const SweepConfig& s) {
   check_grid(check, "sweep.anterior_deg", s.anterior_deg);
   check_grid(check, "sweep.lateral_deg", s.lateral_deg);
+  // The grid's size, before anything is allocated: a tiny step passes check_grid but would
+  // ask for more poses than memory or a lifetime holds (coxa/sweep_limits.hpp says why 1e8).
+  const double na = grid_value_count(s.anterior_deg), nl = grid_value_count(s.lateral_deg);
+  if (!(na * nl <= kMaxSweepPoses)) {
+    const std::string key = na >= nl ? "sweep.anterior_deg" : "sweep.lateral_deg";
+    // Exact counts while they are integers a double holds; "inf" or 1e+302 past that.
+    const auto count = [](double n) {
+      return n < 1e15 ? fmt::format("{:.0f}", n) : fmt::format("{:.3g}", n);
+    };
+    check.fail(key, fmt::format("sweep.anterior_deg x sweep.lateral_deg = {} x {} = {} poses is "
+                                "too many: expected at most {:.0f} poses per sweep (a larger "
+                                "step; docs/limits.md)",
+                                count(na), count(nl), count(na * nl), kMaxSweepPoses));
+  }
   if (s.lce_deg_max) check.range("sweep.lce_deg_max", *s.lce_deg_max, excl(0), excl(90));
   check.range("sweep.zone_margin_pct", s.zone_margin_pct, excl(0), incl(100));
 }

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <cmath>
 #include <sstream>
 #include <vector>
 
@@ -38,6 +39,13 @@ HeadSphere parse_head_sphere(const std::string& text) {
   if (v.size() != 4)
     throw ConfigError(fmt::format("--head-sphere '{}' has {} values; expected 4 (X,Y,Z,R in mm)",
                                   text, v.size()));
+  // Why: std::stod reads "nan" and "inf"; name the value that is not finite, not the radius.
+  constexpr const char* kNames[] = {"X (centre x)", "Y (centre y)", "Z (centre z)", "R (radius)"};
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      throw ConfigError(fmt::format("--head-sphere '{}': {} = {} is not a finite number; expected "
+                                    "X,Y,Z,R as 4 finite numbers in mm",
+                                    text, kNames[i], v[i]));
   return HeadSphere{Eigen::Vector3d(v[0], v[1], v[2]), v[3]};
 }
 

@@ -19,6 +19,7 @@
 #include "io/model_file.hpp"
 #include "coxa/pose_coverage.hpp"
 #include "coxa/sweep.hpp"
+#include "coxa/sweep_memory.hpp"
 
 namespace coxa::pipeline {
 
@@ -86,6 +87,15 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
     model = read_model(in);
     if (in.exists("/model/labels")) labels = read_labels(in);
   }
+  // The memory the run will need, against the machine's, before anything of the sweep is
+  // allocated (the grid's own bound was checked with the config).
+  const SweepMemoryEstimate memory = estimate_sweep_memory(
+      static_cast<double>(anterior.size() * lateral.size()), model.surface.size(), rq.chunk_poses,
+      rq.fields);
+  spdlog::info("sweep memory estimate {} ({} kept per pose + {} in flight); {} file, uncompressed",
+               format_bytes(memory.memory_bytes()), format_bytes(memory.resident_bytes),
+               format_bytes(memory.in_flight_bytes), format_bytes(memory.file_bytes));
+  check_sweep_memory(memory, physical_memory_bytes());
   const Cut cut = cut_from_config(config.osteotomy, model);
   const Fragment fragment = cut_fragment(model, labels ? &*labels : nullptr, cut);
   // Coverage per pose needs the bones: the label volume of a CT model, or the pelvis surface of

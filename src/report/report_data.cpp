@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 
+#include "coxa/config_text.hpp"
 #include "coxa/error.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/model_file.hpp"
@@ -27,19 +28,14 @@ Config config_of(const h5::File& file) {
     spdlog::warn("{} has no config_toml attribute: using the default config", file.path().string());
     return Config{};
   }
-  const auto tmp = std::filesystem::temp_directory_path() /
-                   fmt::format("coxa-report-config-{}.toml", static_cast<long>(::getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << *text;
-  }
+  // Why: parsed from memory under the input's name (not through a temp file), so an error
+  // about a corrupt stored config names the file the user gave.
+  const std::string name = file.path().string() + ":/config_toml";
   try {
-    Config c = load_config(tmp, {});
-    std::filesystem::remove(tmp);
-    return c;
-  } catch (...) {
-    std::filesystem::remove(tmp);
-    throw;
+    return load_config_text(*text, name);
+  } catch (const ConfigError& e) {
+    throw InputError(fmt::format("{}: the stored config is invalid: {}", file.path().string(),
+                                 e.what()));
   }
 }
 

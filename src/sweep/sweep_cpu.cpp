@@ -8,16 +8,25 @@
 #include "sweep/backend_detail.hpp"
 #include "coxa/error.hpp"
 #include "coxa/sweep.hpp"
+#include "coxa/sweep_limits.hpp"
 
 namespace coxa {
 
 std::vector<double> grid_values(const GridRange& r) {
-  if (!(r.step_deg > 0) || !(r.stop_deg >= r.start_deg))
-    throw ConfigError(fmt::format("grid {}:{}:{} deg; expected start <= stop and step > 0",
+  if (!(r.step_deg > 0) || !(r.stop_deg >= r.start_deg) || !std::isfinite(r.start_deg) ||
+      !std::isfinite(r.stop_deg))
+    throw ConfigError(fmt::format("grid {}:{}:{} deg; expected finite start <= stop and step > 0",
                                   r.start_deg, r.stop_deg, r.step_deg));
+  // Why: counted before allocating, so a step of 1e-300 is a refusal, not a segfault.
+  const double count = grid_value_count(r);
+  if (!(count >= 1 && count <= kMaxSweepPoses))
+    throw ConfigError(fmt::format("grid {}:{}:{} deg has {:.3g} values; expected 1 to {:.0e} "
+                                  "(the bound on poses per sweep, docs/limits.md)",
+                                  r.start_deg, r.stop_deg, r.step_deg, count, kMaxSweepPoses));
+  const auto n = static_cast<std::size_t>(count);
   std::vector<double> v;
-  const auto n = static_cast<std::int64_t>(std::floor((r.stop_deg - r.start_deg) / r.step_deg + 1e-9));
-  for (std::int64_t i = 0; i <= n; ++i) v.push_back(r.start_deg + static_cast<double>(i) * r.step_deg);
+  v.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) v.push_back(r.start_deg + static_cast<double>(i) * r.step_deg);
   return v;
 }
 

@@ -1,0 +1,23 @@
+// The size limits of a sweep's grid: the one home of the bound on poses per sweep and of the
+// count of values an axis START:STOP:STEP gives (config_validate.cpp checks the grid with them,
+// grid_values builds it with them), so a grid is refused before anything is allocated.
+#pragma once
+#include <cstddef>
+
+#include "coxa/config.hpp"
+
+namespace coxa {
+
+// At most 1e8 poses per sweep. Why this bound: every pose keeps 21 bytes in memory for the
+// whole run (peak, LCE, status, zone; io/sweep_file.cpp) = 2.1 GB at the bound, and writes
+// 56 bytes of /sweep datasets (six f64 and two i32 per pose) = 5.6 GB uncompressed; at the
+// CPU's ~1e3-1e4 poses/s the bound is already days of compute. A finer grid is a mistake in
+// the step, not a study (docs/limits.md).
+inline constexpr double kMaxSweepPoses = 1e8;
+
+// The number of values of [start, stop] by step, stop included within 1e-9 of a step, as a
+// double so that an absurd step (1e-300) gives a huge count instead of overflowing an integer.
+// 0 when the range is empty or invalid (NaN, step <= 0, stop < start).
+double grid_value_count(const GridRange& range);
+
+}  // namespace coxa
