@@ -6,6 +6,7 @@
 
 #include "cli/commands.hpp"
 #include "coxa/error.hpp"
+#include "io/atomic_path.hpp"
 
 int main(int argc, char** argv) {
   using namespace coxa;
@@ -27,6 +28,9 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : static_cast<int>(ExitCode::usage);
   }
+  // Before any output is opened: Ctrl-C or a scheduler's SIGTERM removes the run's temporaries
+  // and exits 130 / 143 (docs/limits.md).
+  install_signal_cleanup();
   try {
     cli::setup_logging(global);
     return run ? run() : static_cast<int>(ExitCode::usage);

@@ -6,12 +6,14 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <limits>
 #include <system_error>
 #include <type_traits>
 
 #include "coxa/error.hpp"
+#include "io/disk_space.hpp"
 
 namespace coxa::h5 {
 
@@ -24,6 +26,10 @@ void ensure_init() {
   // Why: HDF5 prints a stack trace to stderr for every failed call by default, including the
   // probes (H5Lexists on a missing path) that are part of normal operation here.
   static const bool done = [] {
+    // Why: a file whose writes failed (disk full) cannot be closed; HDF5's atexit shutdown
+    // then retries the close and segfaults (issue #16). Every coxa File is closed by RAII
+    // before exit, so the shutdown has nothing left to flush.
+    H5dont_atexit();
     H5open();
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     return true;
@@ -49,7 +55,12 @@ std::string in_file(const std::filesystem::path& file) {
 }
 
 [[noreturn]] void write_error(const std::filesystem::path& file, const std::string& what) {
-  throw IoError("cannot write " + in_file(file) + what + hdf5_detail());
+  const int saved_errno = errno;  // HDF5 keeps the errno of the failed write(2), if any
+  const std::string detail = hdf5_detail();
+  // A full disk shows up as anything from "inflate() failed" to "file write failed": say so.
+  if (auto full = out_of_space_text(file, saved_errno))
+    throw IoError("cannot write " + in_file(file) + *full + "; " + what + detail);
+  throw IoError("cannot write " + in_file(file) + what + detail);
 }
 
 [[noreturn]] void read_error(const std::filesystem::path& file, const std::string& what) {
