@@ -13,11 +13,15 @@
 #include <gdcmWriter.h>
 
 #include <Eigen/Geometry>  // cross()
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "imaging/imaging_detail.hpp"
+#include "io/disk_space.hpp"
 
 namespace coxa {
 namespace imaging {
@@ -160,12 +164,30 @@ void check_target(const fs::path& folder) {
   }
 }
 
+// Writes `bytes` to `file`, checking every step (a full disk fails at fwrite or fclose).
+void write_bytes(const fs::path& file, const fs::path& folder, const std::string& bytes) {
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (out == nullptr)
+    fail_write(folder, "cannot create '" + file.filename().string() + "': " + std::strerror(errno));
+  const bool written = std::fwrite(bytes.data(), 1, bytes.size(), out) == bytes.size();
+  const int write_errno = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (written && closed) return;
+  const int saved = written ? errno : write_errno;
+  if (auto full = out_of_space_text(folder.parent_path(), saved))
+    fail_write(folder, *full + " (writing '" + file.filename().string() + "')");
+  fail_write(folder, "cannot write '" + file.filename().string() + "': " + std::strerror(saved));
+}
+
 void write_slice(const fs::path& file, const fs::path& folder, const gdcm::DataSet& common,
                  const HuVolume& volume, std::int64_t k, const DicomWriteOptions& o,
                  std::vector<std::uint16_t>& pixels) {
   const auto& g = volume.geometry;
+  // Why a memory stream: GDCM aborts on an assertion when its own file stream fails (a full
+  // disk, issue #16); coxa writes the bytes itself and reports the failure.
+  std::ostringstream encoded;
   gdcm::Writer writer;
-  writer.SetFileName(file.c_str());
+  writer.SetStream(encoded);
   gdcm::File& dicom = writer.GetFile();
   dicom.GetHeader().SetDataSetTransferSyntax(gdcm::TransferSyntax::ExplicitVRLittleEndian);
   gdcm::DataSet& ds = dicom.GetDataSet();
@@ -191,7 +213,8 @@ void write_slice(const fs::path& file, const fs::path& folder, const gdcm::DataS
                           static_cast<std::uint32_t>(count * sizeof(std::uint16_t)));
   ds.Replace(pixel_data);
   if (!writer.Write())
-    fail_write(folder, "GDCM could not write '" + file.filename().string() + "'");
+    fail_write(folder, "GDCM could not encode '" + file.filename().string() + "'");
+  write_bytes(file, folder, encoded.str());
 }
 
 }  // namespace
@@ -210,6 +233,14 @@ void write_dicom_series(const HuVolume& volume, const std::filesystem::path& fol
       imaging::common_elements(volume, options, study_uid, series_uid, frame_uid);
 
   imaging::ensure_parent(folder);
+  {
+    // Refuse up front rather than fill the disk: pixel bytes plus a header per slice.
+    constexpr std::uint64_t kHeaderBytesPerSlice = 4096;
+    const auto& g = volume.geometry;
+    const std::uint64_t bytes = static_cast<std::uint64_t>(g.dims[2]) *
+        (static_cast<std::uint64_t>(g.dims[0] * g.dims[1]) * sizeof(std::uint16_t) + kHeaderBytesPerSlice);
+    require_free_bytes(folder.parent_path(), bytes, "the DICOM series '" + folder.string() + "'");
+  }
   AtomicPath target(folder);  // removes the half-written folder on any failure
   const fs::path temp = target.temp();
   std::error_code ec;

@@ -14,6 +14,7 @@
 #include "report/paraview.hpp"
 #include "report/png.hpp"
 #include "report/report_data.hpp"
+#include "report/report_folder.hpp"
 #include "report/surface_map.hpp"
 
 namespace coxa::report {
@@ -80,7 +81,8 @@ TriangleMesh moved(const TriangleMesh& m, const Fragment& fragment, const Pose& 
 ReportFiles write_report(const std::filesystem::path& result_h5, const std::filesystem::path& out_dir,
                          const ReportOptions& options) {
   ReportData d = load_report_data(result_h5, options.labels_from);
-  std::filesystem::create_directories(out_dir);
+  StagedFolder folder(out_dir);  // everything is written into folder.staging(), then published
+  const std::filesystem::path& stage = folder.staging();
   ReportFiles files;
 
   // One pressure scale for both maps: the lowest and highest triangle pressure of the two.
@@ -92,15 +94,15 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
   PageFigures figs;
   if (d.sweep)
     figs.heatmap_svg = write_figure(heatmap_figure(*d.sweep, layout::heatmap.width, layout::heatmap.height),
-                                    out_dir, "heatmap", files);
+                                    stage, "heatmap", files);
   figs.before_svg = write_figure(pressure_map_figure(d, d.before, scale, extent, "pressure-before",
                                                      layout::pressure_before.width, layout::pressure_before.height),
-                                 out_dir, "pressure_before", files);
+                                 stage, "pressure_before", files);
   if (d.optimum)
     figs.optimum_svg = write_figure(pressure_map_figure(d, *d.optimum, scale, extent, "pressure-optimum",
                                                         layout::pressure_optimum.width,
                                                         layout::pressure_optimum.height),
-                                    out_dir, "pressure_optimum", files);
+                                    stage, "pressure_optimum", files);
 
   // Bones: pelvis, fragment (unmoved and at the optimum), femur.
   std::vector<TriangleMesh> bones;
@@ -128,7 +130,7 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
     if (d.optimum) {
       const Figure frag = fragment_figure(d, {&bones[0], &bones[1], &bones[2]}, {&bones[0], &bones[3], &bones[2]},
                                           layout::fragment.width, layout::fragment.height);
-      write_figure(frag, out_dir, "fragment", files);
+      write_figure(frag, stage, "fragment", files);
       Figure bare = frag;
       bare.texts.clear();
       figs.fragment_png = encode_png(rasterise(bare));
@@ -161,7 +163,7 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
       const TriangleMesh p2 = two_sided(bones[0]), f2 = two_sided(bones[1]), o2 = two_sided(bones[3]);
       const Figure frag_fig = fragment_figure(d, {&p2, &f2, &bones[2]}, {&p2, &o2, &bones[2]},
                                               layout::fragment.width, layout::fragment.height);
-      write_figure(frag_fig, out_dir, "fragment", files);
+      write_figure(frag_fig, stage, "fragment", files);
       Figure bare = frag_fig;
       bare.texts.clear();
       figs.fragment_png = encode_png(rasterise(bare));
@@ -177,12 +179,16 @@ ReportFiles write_report(const std::filesystem::path& result_h5, const std::file
   meshes.push_back(joint_mesh(d.before, scale, "joint_surface_before", inset));
   if (d.optimum) meshes.push_back(joint_mesh(*d.optimum, scale, "joint_surface_optimum", inset));
 
-  files.paraview = write_paraview(d, bones, out_dir);
+  files.paraview = write_paraview(d, bones, stage);
   for (const auto& p : files.figures) figs.file_links.push_back(p.filename().string());
   for (const auto& p : files.paraview) figs.file_links.push_back(p.filename().string());
-  files.html = out_dir / "report.html";
+  files.html = stage / "report.html";
   write_file_atomic(files.html, html_page(d, figs, meshes, radius, scale));
   files.notes = d.notes;
+  folder.publish(files.html.filename().string());
+  files.html = folder.published(files.html);
+  for (auto* list : {&files.figures, &files.paraview})
+    for (auto& p : *list) p = folder.published(p);
   return files;
 }
 
