@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 
 #include "pipeline/cohort_patient.hpp"
 #include "cohort/patient_folder.hpp"
@@ -61,16 +62,24 @@ std::string how_it_ended(int status) {
 // The folder of a patient whose child died: its log as far as it got, and the failure.
 void record_crash(const cohort::ManifestRow& row, const fs::path& out_dir, pid_t child,
                   const PatientResult& r) {
-  AtomicPath folder(out_dir / row.patient_id);
-  fs::create_directories(folder.temp());
+  // The child's log first: the AtomicPath below removes the dead child's temporaries of this
+  // patient's folder (stale-temporary cleanup, docs/limits.md).
   const std::string prefix = row.patient_id + ".tmp-" + std::to_string(child) + "-";
+  std::string log_text;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(out_dir, ec)) {
     const fs::path log = entry.path() / "patient.log";
-    if (entry.path().filename().string().rfind(prefix, 0) == 0 && fs::exists(log))
-      fs::copy_file(log, folder.temp() / "patient.log", fs::copy_options::overwrite_existing, ec);
+    if (entry.path().filename().string().rfind(prefix, 0) == 0 && fs::exists(log)) {
+      std::ifstream in(log, std::ios::binary);
+      log_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
   }
-  std::ofstream(folder.temp() / "patient.log", std::ios::app) << "error: " << r.error << "\n";
+  AtomicPath folder(out_dir / row.patient_id);
+  fs::create_directories(folder.temp());
+  {
+    std::ofstream out(folder.temp() / "patient.log", std::ios::binary);
+    out << log_text << "error: " << r.error << "\n";
+  }
   cohort::write_status(folder.temp(), r);
   fs::remove_all(out_dir / row.patient_id, ec);
   folder.commit();

@@ -105,20 +105,27 @@ bool process_is_dead(long pid) {
   return kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
 }
 
-// Once per folder and process: a cohort writes thousands of files into few folders.
-void remove_stale_temps(const std::filesystem::path& folder) {
+// Temporaries of this same output ("FINAL.tmp-PID-N") whose process is gone, once per output
+// and process. Why only this output's: other names in the folder may belong to a process
+// that reads them after its writer died (the cohort copies a crashed patient's log out of its
+// temporary folder), and a pid from another pid namespace would look dead.
+void remove_stale_temps(const std::filesystem::path& final_path) {
   static std::mutex mutex;
   static std::set<std::string> scanned;
   {
     std::lock_guard<std::mutex> lock(mutex);
-    if (!scanned.insert(folder.string()).second) return;
+    if (!scanned.insert(final_path.string()).second) return;
   }
+  const std::filesystem::path folder =
+      final_path.parent_path().empty() ? std::filesystem::path(".") : final_path.parent_path();
+  const std::string prefix = final_path.filename().string() + ".tmp-";
   std::error_code ec;
-  std::filesystem::directory_iterator it(folder.empty() ? "." : folder, ec);
+  std::filesystem::directory_iterator it(folder, ec);
   if (ec) return;
   const long self = static_cast<long>(getpid());
   for (const auto& entry : it) {
     const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
     const auto pid = temp_name_pid(name);
     if (!pid || *pid == self || !process_is_dead(*pid)) continue;
     std::error_code rm;
@@ -158,7 +165,7 @@ AtomicPath::AtomicPath(std::filesystem::path final_path) : final_(std::move(fina
   // counter keep concurrent writers (cohort workers, threads) from sharing a temporary.
   static std::atomic<unsigned long> counter{0};
   if (!final_.has_filename()) final_ = final_.parent_path();  // "out/ct/" names the folder
-  remove_stale_temps(final_.parent_path());
+  remove_stale_temps(final_);
   temp_ = final_;
   temp_ += ".tmp-" + std::to_string(static_cast<long>(getpid())) + "-" +
            std::to_string(counter.fetch_add(1));

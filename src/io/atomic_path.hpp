@@ -2,8 +2,8 @@
 // on commit(), so a reader never sees a half-written file or folder. If commit() is never
 // called (an exception), the destructor removes the temporary; a SIGINT/SIGTERM removes every
 // live temporary through install_signal_cleanup()'s handler; a temporary left by a process
-// that died otherwise (kill -9, power loss) is removed by the next AtomicPath into the same
-// folder. The output is complete or absent. This is the one place temp names are made, used
+// that died otherwise (kill -9, power loss) is removed by the next AtomicPath to the same
+// output. The output is complete or absent. This is the one place temp names are made, used
 // by every writer (HDF5 files, STL, NIfTI, MetaImage, DICOM series and report folders).
 #pragma once
 #include <filesystem>
