@@ -15,6 +15,7 @@ struct AnalyzeOptions {
 };
 
 int run_analyze(const AnalyzeOptions& o, const GlobalOptions& g) {
+  refuse_output_over_input("analyze", o.out, {{"model", o.model}, {"--config file", g.config_file}});
   const Config config = resolve_config(g);
   const JointModel model = read_model(h5::File::open_read(o.model));
   const pipeline::AnalysisRun run = pipeline::analyze_model(model, config, o.out, "analyze");

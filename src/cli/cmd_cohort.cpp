@@ -89,6 +89,8 @@ std::vector<std::string> child_args(const CohortOptions& o, const GlobalOptions&
 
 int run_cohort(const CohortOptions& o, const GlobalOptions& g) {
   if (o.only_row >= 0) return run_cohort_row(o, g);
+  refuse_output_over_input("cohort", o.out,
+                           {{"manifest", o.manifest}, {"--config file", g.config_file}});
   const auto t0 = std::chrono::steady_clock::now();
   cohort::MpiWorld world;
   const bool coordinator = world.rank() == 0;

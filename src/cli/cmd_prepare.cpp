@@ -27,6 +27,12 @@ struct PrepareOptions {
 };
 
 int run_prepare(const PrepareOptions& o, const GlobalOptions& g) {
+  refuse_output_over_input("prepare", o.out,
+                           {{"CT input", o.input},
+                            {"--labels", o.labels},
+                            {"--acetabulum", o.acetabulum},
+                            {"--femoral-head", o.femoral_head},
+                            {"--config file", g.config_file}});
   if (o.input.empty()) {
     if (!o.labels.empty() || !o.label_options.empty())
       throw ConfigError("prepare: --labels and --label give the segmentation of a CT; expected a "

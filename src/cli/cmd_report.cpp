@@ -18,6 +18,8 @@ struct ReportCmdOptions {
 };
 
 int run_report(const ReportCmdOptions& o, const GlobalOptions& g) {
+  refuse_output_over_input("report", o.out,
+                           {{"result", o.result}, {"--model", o.model}, {"--config file", g.config_file}});
   report::ReportOptions options;
   if (!o.model.empty()) options.labels_from = o.model;
   const report::ReportFiles files = report::write_report(o.result, o.out, options);

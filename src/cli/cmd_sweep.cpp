@@ -47,6 +47,7 @@ JsonObject pose_json(double peak, double mean, double area, const Coverage& c) {
 }
 
 int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
+  refuse_output_over_input("sweep", o.out, {{"model", o.model}, {"--config file", g.config_file}});
   pipeline::SweepCaseRequest rq;
   std::vector<ConfigOverride> shorthands;
   if (!o.anterior.empty())
@@ -94,6 +95,7 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
       .str("device", res.device)
       .num("reduction_pct", reduction)
       .num("zone_margin_pct", config.sweep.zone_margin_pct)
+      .boolean("lce_limit_applied", res.lce_limit_applied)
       .str("out", o.out);
   print_json(g, j.text());
 

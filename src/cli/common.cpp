@@ -3,7 +3,11 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <iostream>
+#include <system_error>
+
+#include "coxa/error.hpp"
 #include <unistd.h>
 
 namespace coxa::cli {
@@ -39,6 +43,32 @@ Config resolve_config(const GlobalOptions& o, const std::vector<ConfigOverride>&
 pipeline::ProgressStyle progress_style(const GlobalOptions& o) {
   if (o.quiet || o.json) return pipeline::ProgressStyle::none;
   return isatty(2) ? pipeline::ProgressStyle::bar : pipeline::ProgressStyle::log_lines;
+}
+
+namespace {
+bool same_path(const std::filesystem::path& a, const std::filesystem::path& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(a, ec) && fs::exists(b, ec)) {
+    const bool same = fs::equivalent(a, b, ec);
+    if (!ec) return same;
+  }
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return false;
+  const fs::path cb = fs::weakly_canonical(b, ec);
+  return !ec && ca == cb;
+}
+}  // namespace
+
+void refuse_output_over_input(const std::string& command, const std::string& output,
+                              const std::vector<std::pair<std::string, std::string>>& inputs) {
+  if (output.empty()) return;
+  for (const auto& [label, input] : inputs) {
+    if (input.empty() || !same_path(output, input)) continue;
+    throw ConfigError(command + ": --out '" + output + "' is the same path as the " + label +
+                      " '" + input + "'; expected a different output path (writing it would " +
+                      "replace the input)");
+  }
 }
 
 void print_json(const GlobalOptions& o, const std::string& json) {

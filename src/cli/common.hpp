@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coxa/config.hpp"
@@ -35,6 +36,14 @@ Config resolve_config(const GlobalOptions& options,
 // How a long run shows its progress: nothing under --quiet or --json, a redrawn bar on a
 // terminal, else log lines.
 pipeline::ProgressStyle progress_style(const GlobalOptions& options);
+
+// Throws ConfigError (exit 2) when `output` names the same file or folder as one of `inputs`
+// (label, path; empty paths are skipped), before anything is written: `coxa analyze ms.h5 --out ms.h5` would otherwise replace the model with a result.
+// Compared by std::filesystem::equivalent where both exist (hard links, symlinks), else by
+// weakly_canonical paths.
+void refuse_output_over_input(
+    const std::string& command, const std::string& output,
+    const std::vector<std::pair<std::string, std::string>>& inputs);
 
 // Prints the --json summary (stdout) or nothing.
 void print_json(const GlobalOptions& options, const std::string& json);

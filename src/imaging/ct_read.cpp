@@ -32,11 +32,8 @@ void check_volume(const fs::path& input, const HuVolume& hu) {
     imaging::fail(input, "the volume is " + size + " voxels; expected at least 2 x 2 x 2");
   }
   for (int a = 0; a < 3; ++a) {
-    const double s = g.spacing_mm(a);
-    if (!std::isfinite(s) || s <= 0) {
-      imaging::fail(input, "voxel spacing along axis " + std::to_string(a) + " is " +
-                               imaging::short_number(s) + " mm; expected positive and finite");
-    }
+    imaging::check_spacing(input, "voxel spacing along axis " + std::to_string(a),
+                           g.spacing_mm(a));
   }
   if (!g.origin_mm.allFinite() || !g.direction.allFinite()) {
     imaging::fail(input, "the volume origin or direction is not finite");

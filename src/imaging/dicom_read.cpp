@@ -54,6 +54,10 @@ struct Slice {
   std::size_t file_order = 0;  // index among the series' files before sorting
   // Where uncompressed pixel data should end (0 when unknown or encapsulated), and the size.
   std::uint64_t pixel_data_end = 0, file_size = 0;
+  // The length of uncompressed PixelData as its element header states it (0 when encapsulated
+  // or unknown); BitsAllocated (0028,0100) and SamplesPerPixel (0028,0002).
+  std::uint64_t pixel_data_length = 0;
+  int bits_allocated = 0, samples_per_pixel = 1;
   // The geometry tags as text, parsed only for the chosen series (others may lack them).
   std::string position_text, orientation_text, spacing_text, slope_text, intercept_text,
       thickness_text, tilt_text;
@@ -168,6 +172,10 @@ Slice parse_header(const fs::path& file, const gdcm::DataSet& ds) {
   s.institution = text(ds, 0x0008, 0x0080);
   s.rows = unsigned_short<0x0028, 0x0010>(ds);
   s.columns = unsigned_short<0x0028, 0x0011>(ds);
+  s.bits_allocated = unsigned_short<0x0028, 0x0100>(ds);
+  if (ds.FindDataElement(gdcm::Tag(0x0028, 0x0002))) {
+    s.samples_per_pixel = unsigned_short<0x0028, 0x0002>(ds);
+  }
   s.frames = static_cast<int>(
       optional_number(file, text(ds, 0x0028, 0x0008), "NumberOfFrames (0028,0008)", 1));
   s.position_text = text(ds, 0x0020, 0x0032);
@@ -197,6 +205,8 @@ void parse_geometry(Slice& s) {
     fail(s.file, "PixelSpacing (0028,0030) is " + short_number(s.row_spacing) + "\\" +
                      short_number(s.column_spacing) + " mm; expected positive values");
   }
+  check_spacing(s.file, "PixelSpacing (0028,0030) row spacing", s.row_spacing);
+  check_spacing(s.file, "PixelSpacing (0028,0030) column spacing", s.column_spacing);
   const double row_norm = s.row.norm(), column_norm = s.column.norm();
   if (row_norm < 0.5 || column_norm < 0.5 ||
       std::abs(s.row.dot(s.column)) / (row_norm * column_norm) > kOrientationTolerance) {
@@ -276,7 +286,9 @@ std::map<std::string, std::vector<Slice>> scan_folder(const fs::path& folder) {
     Slice slice = parse_header(file, ds);
     std::error_code size_ec;
     slice.file_size = fs::file_size(file, size_ec);
-    slice.pixel_data_end = pixel_data_end(file, reader.GetStreamCurrentPosition());
+    const std::uint64_t value_offset = reader.GetStreamCurrentPosition();
+    slice.pixel_data_end = pixel_data_end(file, value_offset);
+    if (slice.pixel_data_end > 0) slice.pixel_data_length = slice.pixel_data_end - value_offset;
     series[slice.series_uid].push_back(std::move(slice));
   }
   if (series.empty()) {
@@ -324,6 +336,33 @@ void check_headers(const fs::path& folder, const std::vector<Slice>& slices) {
     if (s.rows < 1 || s.columns < 1) {
       fail(s.file, "Rows x Columns is " + std::to_string(s.rows) + " x " +
                        std::to_string(s.columns) + "; expected an image of at least 1 x 1");
+    }
+    if (s.rows > kMaxDimension || s.columns > kMaxDimension) {
+      fail(s.file, "Rows x Columns is " + std::to_string(s.rows) + " x " +
+                       std::to_string(s.columns) + "; expected at most " +
+                       std::to_string(kMaxDimension) + " per axis (a corrupt header?)");
+    }
+    if (s.samples_per_pixel != 1) {
+      fail(s.file, "SamplesPerPixel (0028,0002) is " + std::to_string(s.samples_per_pixel) +
+                       "; expected 1 (a greyscale CT slice, not a colour image)");
+    }
+    if (s.bits_allocated != 8 && s.bits_allocated != 16) {
+      fail(s.file, "BitsAllocated (0028,0100) is " + std::to_string(s.bits_allocated) +
+                       "; expected 16 (or 8): CT stores at most 16 bits per pixel");
+    }
+    // Uncompressed pixel data must hold exactly Rows x Columns pixels (plus the pad byte DICOM
+    // adds to an odd length): a shorter element would otherwise be read past its end or padded.
+    const std::uint64_t expected = static_cast<std::uint64_t>(s.rows) *
+                                   static_cast<std::uint64_t>(s.columns) *
+                                   static_cast<std::uint64_t>(s.bits_allocated / 8) *
+                                   static_cast<std::uint64_t>(s.samples_per_pixel);
+    if (s.pixel_data_end > 0 && s.pixel_data_length != expected &&
+        !(expected % 2 == 1 && s.pixel_data_length == expected + 1)) {
+      fail(s.file, "PixelData (7fe0,0010) holds " + std::to_string(s.pixel_data_length) +
+                       " bytes; expected Rows x Columns x BitsAllocated/8 x SamplesPerPixel = " +
+                       std::to_string(s.rows) + " x " + std::to_string(s.columns) + " x " +
+                       std::to_string(s.bits_allocated / 8) + " x " +
+                       std::to_string(s.samples_per_pixel) + " = " + std::to_string(expected));
     }
     if (s.frames > 1) {
       fail(s.file, "is a multi-frame image (" + std::to_string(s.frames) +
@@ -487,8 +526,8 @@ void read_pixels(Slice& s, std::vector<char>& scratch, std::int16_t* out) {
                      "; expected 1 (a greyscale CT image)");
   }
   const int bits = format.GetBitsAllocated();
-  if (bits != 8 && bits != 16 && bits != 32) {
-    fail(s.file, "BitsAllocated is " + std::to_string(bits) + "; expected 8, 16 or 32");
+  if (bits != 8 && bits != 16) {
+    fail(s.file, "BitsAllocated is " + std::to_string(bits) + "; expected 16 (or 8)");
   }
   const std::size_t expected = count * static_cast<std::size_t>(bits / 8);
   if (scratch.size() < image.GetBufferLength()) scratch.resize(image.GetBufferLength());
@@ -503,11 +542,8 @@ void read_pixels(Slice& s, std::vector<char>& scratch, std::int16_t* out) {
     case 8:
       decode_slice<std::uint8_t>(buffer.data(), count, format, s.slope, s.intercept, out);
       break;
-    case 16:
+    default:  // 16, the only other size check_headers lets through
       decode_slice<std::uint16_t>(buffer.data(), count, format, s.slope, s.intercept, out);
-      break;
-    default:
-      decode_slice<std::uint32_t>(buffer.data(), count, format, s.slope, s.intercept, out);
       break;
   }
 }
@@ -550,6 +586,12 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
   // Pixels before geometry, so that a file cut short is reported as truncated rather than as
   // lacking some tag. They land in file order and are put in slice order after the sort.
   CtImage image;
+  {
+    VolumeGeometry claimed;
+    claimed.dims = {slices.front().columns, slices.front().rows,
+                    static_cast<std::int64_t>(slices.size())};
+    check_voxel_count(folder, claimed);
+  }
   const std::size_t per_slice = static_cast<std::size_t>(slices.front().rows) *
                                 static_cast<std::size_t>(slices.front().columns);
   image.hu.data.resize(per_slice * slices.size());
@@ -560,6 +602,7 @@ CtImage read_dicom_folder(const fs::path& folder, const CtReadOptions& options) 
   }
   for (Slice& s : slices) parse_geometry(s);
   const double step = check_and_sort_stack(folder, slices);
+  check_spacing(folder, "the slice spacing (from ImagePositionPatient)", step);
   std::vector<std::size_t> order(slices.size());
   for (std::size_t k = 0; k < slices.size(); ++k) order[k] = slices[k].file_order;
   permute_slices(image.hu.data, per_slice, order);

@@ -19,6 +19,7 @@
 #include "io/atomic_path.hpp"
 #include "coxa/ct_io.hpp"
 #include "coxa/error.hpp"
+#include "imaging/image_limits.hpp"
 
 namespace coxa::imaging {
 
@@ -51,15 +52,23 @@ CtImage read_dicom_folder(const std::filesystem::path& folder, const CtReadOptio
 CtImage read_nifti(const std::filesystem::path& path);
 CtImage read_metaimage(const std::filesystem::path& path);
 
-// A header that claims more voxels than this is refused before anything is allocated: 2^31
-// voxels (4 GiB of HU) is 16 times a large hip CT, so only a corrupt header reaches it.
-constexpr std::int64_t kMaxVoxels = std::int64_t{1} << 31;
-
+// Refuses dimensions beyond kMaxDimension per axis or kMaxVoxels in all (image_limits.hpp),
+// before anything is allocated.
 inline void check_voxel_count(const std::filesystem::path& path, const VolumeGeometry& g) {
+  const std::string size = std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) +
+                           " x " + std::to_string(g.dims[2]);
+  for (int a = 0; a < 3; ++a) {
+    if (g.dims[a] > kMaxDimension) {
+      fail(path, "the header claims " + size + " voxels: " + std::to_string(g.dims[a]) +
+                     " along axis " + std::to_string(a) + "; expected at most " +
+                     std::to_string(kMaxDimension) + " per axis (a corrupt header?)");
+    }
+  }
   if (g.dims[0] * g.dims[1] * g.dims[2] > kMaxVoxels) {
-    fail(path, "the header claims " + std::to_string(g.dims[0]) + " x " +
-                   std::to_string(g.dims[1]) + " x " + std::to_string(g.dims[2]) +
-                   " voxels; expected at most 2^31 (a corrupt header?)");
+    fail(path, "the header claims " + size + " = " +
+                   std::to_string(g.dims[0] * g.dims[1] * g.dims[2]) +
+                   " voxels; expected at most 2^31 = " + std::to_string(kMaxVoxels) +
+                   " (4 GiB of HU; a corrupt header?)");
   }
 }
 
@@ -127,6 +136,16 @@ inline std::string short_number(double value, int digits = 4) {
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value + 0.0,
                                     std::chars_format::general, digits);
   return std::string(buffer, result.ptr);
+}
+
+// Refuses a voxel spacing outside kMinSpacingMm..kMaxSpacingMm (image_limits.hpp). `what`
+// names the header field ("pixdim[1]", "ElementSpacing[0]", "PixelSpacing (0028,0030)").
+inline void check_spacing(const std::filesystem::path& path, const std::string& what,
+                          double spacing_mm) {
+  if (!std::isfinite(spacing_mm) || spacing_mm < kMinSpacingMm || spacing_mm > kMaxSpacingMm) {
+    fail(path, what + " is " + short_number(spacing_mm) + " mm; expected a voxel spacing of " +
+                   short_number(kMinSpacingMm) + " to " + short_number(kMaxSpacingMm) + " mm");
+  }
 }
 
 // A position in mm for messages, to 0.01 mm over a scanner's range ("-403.25").

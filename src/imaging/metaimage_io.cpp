@@ -282,6 +282,9 @@ CtImage read_metaimage(const fs::path& path) {
   // The direction columns must be unit vectors; split_axes also refuses shear.
   split_axes(path, direction, "TransformMatrix", g);
   g.spacing_mm = spacing;
+  for (int a = 0; a < 3; ++a) {
+    check_spacing(path, "ElementSpacing[" + std::to_string(a) + "]", spacing(a));
+  }
   if (const std::string* text = field(h, {"Offset", "Position", "Origin"})) {
     const auto o = numbers(path, "Offset", *text, 3);
     g.origin_mm = Eigen::Vector3d(o[0], o[1], o[2]);

@@ -202,6 +202,10 @@ void read_geometry(const fs::path& path, const HeaderView& h, VolumeGeometry& g)
     fail(path, std::string("the ") + what + " holds non-finite values; expected a valid affine");
   }
   split_axes(path, ras_to_lps() * axes_ras, what, g);
+  for (int a = 0; a < 3; ++a) {
+    check_spacing(path, std::string("the ") + what + " voxel spacing along axis " + std::to_string(a),
+                  g.spacing_mm(a));
+  }
   g.origin_mm = ras_to_lps() * origin_ras;
 }
 

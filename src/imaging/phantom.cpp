@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "coxa/error.hpp"
+#include "imaging/image_limits.hpp"
 #include "imaging/phantom_detail.hpp"
 
 namespace coxa {
@@ -35,8 +36,9 @@ void validate(const PhantomSpec& spec) {
   check_range("anteversion_deg", spec.anteversion_deg, 0.0, 40.0);
   check_range("head_radius_mm", spec.head_radius_mm, 18.0, 30.0);
   check_range("joint_space_mm", spec.joint_space_mm, 1.5, 6.0);
-  check_range("spacing_xy_mm", spec.spacing_xy_mm, 0.05, 10.0);
-  check_range("spacing_z_mm", spec.spacing_z_mm, 0.05, 10.0);
+  // The readers' bounds (image_limits.hpp), so that every phantom written can be read back.
+  check_range("spacing_xy_mm", spec.spacing_xy_mm, imaging::kMinSpacingMm, imaging::kMaxSpacingMm);
+  check_range("spacing_z_mm", spec.spacing_z_mm, imaging::kMinSpacingMm, imaging::kMaxSpacingMm);
   check_range("noise_hu", spec.noise_hu, 0.0, 5000.0);
   check_range("blur_mm", spec.blur_mm, 0.0, 20.0);
   if (spec.nx < 1 || spec.ny < 1 || spec.nz < 1 || spec.nx > 4096 || spec.ny > 4096 ||

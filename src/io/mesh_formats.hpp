@@ -18,6 +18,10 @@ std::string describe(const std::filesystem::path& path);
 // Throws InputError("mesh 'path': " + message).
 [[noreturn]] void fail(const std::filesystem::path& path, const std::string& message);
 
+// Throws InputError when `triangles` exceeds kMaxMeshTriangles (coxa/mesh_limits.hpp); the binary formats
+// call it with their header's count, before allocating.
+void check_triangle_count(const std::filesystem::path& path, std::uint64_t triangles);
+
 // The whole file as bytes. Throws InputError if it is missing, a directory or unreadable.
 std::string read_file_bytes(const std::filesystem::path& path);
 

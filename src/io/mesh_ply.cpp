@@ -330,6 +330,7 @@ TriangleMesh parse_ply(const std::filesystem::path& path, std::string_view bytes
                    " vertices; at most 2^31-1 are supported");
   }
   const auto vertex_count = static_cast<std::int64_t>(vertex_element->count);
+  check_triangle_count(path, face_element->count);
 
   TriangleMesh mesh;
   const std::size_t body_bytes = bytes.size() - header.body_offset;

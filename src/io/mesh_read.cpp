@@ -1,6 +1,11 @@
 // read_mesh (dispatch by extension), validate_mesh and the helpers all mesh readers share.
 #include <Eigen/Geometry>  // cross()
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -9,6 +14,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "coxa/mesh_limits.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace coxa {
@@ -71,6 +77,13 @@ std::string quote_token(std::string_view token) {
   return out + "'";
 }
 
+void check_triangle_count(const std::filesystem::path& path, std::uint64_t triangles) {
+  if (triangles > kMaxMeshTriangles) {
+    fail(path, "the mesh has " + std::to_string(triangles) + " triangles; expected at most 2^24 = " +
+                   std::to_string(kMaxMeshTriangles) + " (a hip surface has about 10^5 to 10^6)");
+  }
+}
+
 }  // namespace mesh_io
 
 TriangleMesh read_mesh(const std::filesystem::path& path) {
@@ -95,7 +108,63 @@ TriangleMesh read_mesh(const std::filesystem::path& path) {
     mesh = mesh_io::parse_obj(path, bytes);
   }
   if (mesh.triangles.empty()) mesh_io::fail(path, "the mesh has 0 triangles; expected at least 1");
+  mesh_io::check_triangle_count(path, mesh.triangles.size());
+  const std::size_t before = mesh.triangles.size();
+  const std::size_t removed = remove_duplicate_triangles(mesh, mesh_io::describe(path));
+  if (removed > 0) {
+    spdlog::warn("{}: removed {} duplicate triangles of {} (the same three vertices twice; each "
+                 "would count its area twice)",
+                 mesh_io::describe(path), removed, before);
+  }
   return mesh;
+}
+
+std::size_t remove_duplicate_triangles(TriangleMesh& mesh, const std::string& what) {
+  using Corner = std::array<double, 3>;
+  using Key = std::array<Corner, 3>;
+  const auto corner = [&](std::int32_t v) -> Corner {
+    // Indices are checked by validate_mesh; an invalid one here makes its own key.
+    if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertices_mm.size())
+      return {std::numeric_limits<double>::infinity(), static_cast<double>(v), 0.0};
+    const Eigen::Vector3d& p = mesh.vertices_mm[static_cast<std::size_t>(v)];
+    return {p.x() + 0.0, p.y() + 0.0, p.z() + 0.0};  // + 0.0: -0 and 0 are one position
+  };
+  std::vector<std::pair<Key, std::size_t>> keys;
+  keys.reserve(mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    Key key{corner(mesh.triangles[t][0]), corner(mesh.triangles[t][1]),
+            corner(mesh.triangles[t][2])};
+    std::sort(key.begin(), key.end());
+    keys.emplace_back(key, t);
+  }
+  // Why sort, not a hash set: exact comparison of positions, O(n log n), no hashing of doubles.
+  std::sort(keys.begin(), keys.end(), [](const auto& a, const auto& b) {
+    return std::memcmp(&a.first, &b.first, sizeof(Key)) < 0 ||
+           (std::memcmp(&a.first, &b.first, sizeof(Key)) == 0 && a.second < b.second);
+  });
+  std::vector<bool> duplicate(mesh.triangles.size(), false);
+  std::size_t removed = 0;
+  for (std::size_t n = 1; n < keys.size(); ++n) {
+    if (std::memcmp(&keys[n].first, &keys[n - 1].first, sizeof(Key)) == 0) {
+      duplicate[keys[n].second] = true;
+      ++removed;
+    }
+  }
+  if (removed == 0) return 0;
+  const double share = static_cast<double>(removed) / static_cast<double>(mesh.triangles.size());
+  if (share > kMaxDuplicateTriangleShare) {
+    throw InputError(what + ": " + std::to_string(removed) + " of " +
+                     std::to_string(mesh.triangles.size()) + " triangles (" +
+                     fmt::format("{:.1f}", 100.0 * share) +
+                     " %) duplicate another (the same three vertices); expected at most " +
+                     fmt::format("{:.0f}", 100.0 * kMaxDuplicateTriangleShare) +
+                     " % (was the surface exported twice?)");
+  }
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    if (!duplicate[t]) mesh.triangles[kept++] = mesh.triangles[t];
+  mesh.triangles.resize(kept);
+  return removed;
 }
 
 namespace {

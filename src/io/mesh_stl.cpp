@@ -239,7 +239,10 @@ TriangleMesh parse_stl(const std::filesystem::path& path, std::string_view bytes
   if (bytes.size() >= kPreambleBytes) {
     promised_triangles = load_u32_le(bytes.data() + kHeaderBytes);
     promised_bytes = kPreambleBytes + std::uint64_t{kTriangleBytes} * promised_triangles;
-    if (promised_bytes == bytes.size()) return parse_binary(path, bytes, promised_triangles);
+    if (promised_bytes == bytes.size()) {
+      check_triangle_count(path, promised_triangles);
+      return parse_binary(path, bytes, promised_triangles);
+    }
   }
   if (looks_ascii(bytes)) return AsciiStlParser(path, bytes).parse();
   if (bytes.size() < kPreambleBytes) {

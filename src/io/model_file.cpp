@@ -2,12 +2,20 @@
 // attributes of docs/hdf5-layout.md. Arrays of 3-vectors are stored (n,3) row-major.
 #include "io/model_file.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <ctime>
+#include <optional>
 
 #include "coxa/error.hpp"
 
 namespace coxa {
+
+namespace {
+// The file layout this build writes and reads (docs/hdf5-layout.md, docs/limits.md).
+constexpr std::int64_t kSchemaVersion = 1;
+}  // namespace
 
 namespace {
 
@@ -119,7 +127,7 @@ void read_surface(const h5::File& file, JointSurface& s) {
 
 void write_provenance(h5::File& file, const FileProvenance& provenance) {
   file.set_attr("/", "coxa_version", std::string(COXA_VERSION));
-  file.set_attr("/", "schema_version", std::int64_t{1});
+  file.set_attr("/", "schema_version", kSchemaVersion);
   file.set_attr("/", "created_utc", utc_now_iso8601());
   file.set_attr("/", "config_toml", provenance.config_toml);
   file.set_attr("/", "backend", provenance.backend);
@@ -190,7 +198,23 @@ void write_model(h5::File& file, const JointModel& model) {
     file.write("/model/acetabular_opening", to_vector(*model.acetabular_opening), {3}, "1");
 }
 
+namespace {
+// Throws InputError when the root attribute schema_version is present and is not
+// kSchemaVersion. read_model runs it first, so every reader of a model, result or sweep does.
+void check_schema_version(const h5::File& file) {
+  const std::optional<double> version = file.attr_double("/", "schema_version");
+  // Why absent is accepted: files written by write_model alone (tests, tools) carry no
+  // provenance; a version that is there must be one this build knows.
+  if (version && *version != static_cast<double>(kSchemaVersion)) {
+    throw InputError(in_model(file) + "attribute 'schema_version' on '/' is " +
+                     fmt::format("{}", *version) + "; expected " + std::to_string(kSchemaVersion) +
+                     " (written by another coxa version: re-run the command that made it)");
+  }
+}
+}  // namespace
+
 JointModel read_model(const h5::File& file) {
+  check_schema_version(file);
   JointModel model;
   read_surface(file, model.surface);
   model.head_center_mm = read_vec3(file, "/model/head_center_mm");

@@ -180,8 +180,46 @@ bool holds_complete_sweep(const h5::File& file) {
   return holds_sweep(file) && file.exists("/sweep/optimum");
 }
 
+namespace {
+std::string dims_text(const std::vector<hsize>& dims) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < dims.size(); ++i) s += (i ? "," : "") + std::to_string(dims[i]);
+  return s + ")";
+}
+
+// Throws InputError naming the file, the dataset and both shapes unless `dims` is `expected`:
+// a map drawn against axes of another length would put every value at the wrong pose.
+void require_shape(const h5::File& f, const std::string& path, const std::vector<hsize>& dims,
+                   const std::vector<hsize>& expected, const std::string& why) {
+  if (dims == expected) return;
+  throw InputError(fmt::format("sweep file '{}': dataset '{}' has shape {}; expected {} ({})",
+                               f.path().string(), path, dims_text(dims), dims_text(expected), why));
+}
+}  // namespace
+
+void check_sweep_shapes(const h5::File& f) {
+  const auto anterior = f.read_f64("/sweep/anterior_deg");
+  const auto lateral = f.read_f64("/sweep/lateral_deg");
+  require_shape(f, "/sweep/anterior_deg", anterior.dims, {anterior.data.size()},
+                "a 1-D axis");
+  require_shape(f, "/sweep/lateral_deg", lateral.dims, {lateral.data.size()}, "a 1-D axis");
+  const hsize na = anterior.data.size(), nl = lateral.data.size();
+  const std::string axes = fmt::format("anterior_deg x lateral_deg = {} x {}", na, nl);
+  for (const Quantity& q : kFloat) {
+    if (!f.exists(at(q.name))) continue;
+    require_shape(f, at(q.name), f.read_f64(at(q.name)).dims, {na, nl}, axes);
+  }
+  for (const char* name : {"/sweep/status", "/sweep/iterations"}) {
+    if (f.exists(name)) require_shape(f, name, f.read_i32(name).dims, {na, nl}, axes);
+  }
+  if (f.exists("/sweep/low_pressure_zone"))
+    require_shape(f, "/sweep/low_pressure_zone", f.read_u8("/sweep/low_pressure_zone").dims,
+                  {na, nl}, axes);
+}
+
 SweepFileSummary read_sweep_summary(const h5::File& f) {
   if (!holds_sweep(f)) throw InputError("the file holds no sweep (/sweep/peak_pressure_mpa)");
+  check_sweep_shapes(f);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   SweepFileSummary g;
   g.anterior_deg = f.read_f64("/sweep/anterior_deg").data;

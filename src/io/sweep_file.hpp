@@ -68,6 +68,10 @@ bool holds_sweep(const h5::File& file);
 bool holds_complete_sweep(const h5::File& file);
 
 // Reads the summary; InputError when the file holds no sweep.
+// Throws InputError naming the dataset and the shapes unless every per-pose map of /sweep is
+// anterior_deg x lateral_deg. read_sweep_summary runs it first.
+void check_sweep_shapes(const h5::File& file);
+
 SweepFileSummary read_sweep_summary(const h5::File& file);
 
 // One pose's value of a per-pose float dataset (e.g. "lce_deg", "mean_pressure_mpa"); NaN when

@@ -24,6 +24,12 @@ namespace coxa::pipeline {
 
 namespace {
 
+// "sweep.lce_deg_max = 40 deg" for the warning that the limit is dropped.
+std::string lce_limit_text(const std::optional<double>& lce_deg_max) {
+  return lce_deg_max ? fmt::format("sweep.lce_deg_max = {:g} deg", *lce_deg_max)
+                     : std::string("sweep.lce_deg_max (not set)");
+}
+
 using Clock = std::chrono::steady_clock;
 
 // Per-chunk progress: a redrawn bar on a terminal, else a log line about every 10 %.
@@ -98,10 +104,12 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
     else if (model.pelvis_surface_mm.triangle_count() > 0)
       pose_coverage.emplace(model, fragment, config.joint_surface);
     else
-      spdlog::info("the model has neither a label volume nor a pelvis surface: coverage per pose "
-                   "is not measured");
+      spdlog::warn("the model has neither a label volume nor a pelvis surface: coverage per pose "
+                   "is not measured and the limit {} is not applied",
+                   lce_limit_text(config.sweep.lce_deg_max));
   } catch (const InputError& e) {
-    spdlog::warn("no coverage per pose: {}", e.what());
+    spdlog::warn("no coverage per pose ({}): the limit {} is not applied", e.what(),
+                 lce_limit_text(config.sweep.lce_deg_max));
   }
   labels.reset();  // Why: the label volume is the largest thing in memory and is done with.
   spdlog::info("fragment: {} of {} joint-surface triangles move{}{}",
@@ -132,6 +140,7 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
                anterior.back(), lateral.front(), lateral.back(), rq.chunk_poses);
 
   SweepCaseResult res;
+  res.lce_limit_applied = pose_coverage.has_value();
   res.baseline = solve_pose_direct(model, fragment, req.params, config.joint_surface, Pose{});
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // The baseline's coverage comes from the sweep's own measure, so it matches pose (0, 0).

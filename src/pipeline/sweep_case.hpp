@@ -35,6 +35,7 @@ struct SweepCaseResult {
   ContactResult baseline;           // the unmoved pose (direct solve)
   Coverage baseline_coverage;       // NaN without a label volume or a pelvis surface
   Coverage model_coverage;          // the pre-operative coverage stored in the model
+  bool lce_limit_applied = false;   // false without coverage per pose (sweep.lce_deg_max dropped)
   std::size_t poses = 0, failed_poses = 0;
   double seconds = 0;
   std::string backend, device;      // what solved it

@@ -149,7 +149,16 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
     g.optimum_peak_pressure_mpa = sum.optimum_peak_pressure_mpa;
     g.optimum_index = sum.optimum_index;
     g.has_fields = sum.has_fields;
-    if (g.has_fields) g.fields = read_sweep_fields(f);
+    if (g.has_fields) {
+      g.fields = read_sweep_fields(f);
+      const std::size_t expected = g.peak_pressure_mpa.size() * d.model.surface.size();
+      if (g.fields.size() != expected)
+        throw InputError(fmt::format(
+            "{}: dataset '/sweep/pressure_mpa' holds {} values; expected {} x {} poses x {} "
+            "triangles of /model/joint_surface = {}",
+            result_h5.string(), g.fields.size(), g.anterior_deg.size(), g.lateral_deg.size(),
+            d.model.surface.size(), expected));
+    }
 
     d.before = make_map(d, "before the osteotomy", Pose{});
     recompute(d, d.before);
@@ -193,6 +202,11 @@ ReportData load_report_data(const std::filesystem::path& result_h5,
                                  : "before the osteotomy",
                         p);
     d.before.pressure_mpa = f.read_f64("/analysis/pressure_mpa").data;
+    if (d.before.pressure_mpa.size() != d.model.surface.size())
+      throw InputError(fmt::format(
+          "{}: dataset '/analysis/pressure_mpa' holds {} values; expected {} (one per triangle "
+          "of /model/joint_surface)",
+          result_h5.string(), d.before.pressure_mpa.size(), d.model.surface.size()));
     if (moved) mark_dropped(d, d.before);
     d.before.status = static_cast<SolveStatus>(f.read_i32("/analysis/status").data.at(0));
     d.before.peak_pressure_mpa = f.read_scalar_f64("/analysis/peak_pressure_mpa");

@@ -12,15 +12,17 @@
 
 #include "coxa/label_import.hpp"
 #include "coxa/volume.hpp"
+#include "imaging/image_limits.hpp"
 
 namespace coxa::labelfile {
 
 // "label file 'path'", the prefix of every message about the file.
 std::string describe(const std::filesystem::path& path);
 
-// Limits checked from the header, before anything is allocated. 2^31 voxels is 16 times a
-// large hip CT's; 64 layers is far beyond what Slicer writes for a few overlapping bones.
-constexpr std::int64_t kMaxVoxels = std::int64_t{1} << 31;
+// Limits checked from the header, before anything is allocated. The voxel bound is the CT
+// readers' (imaging/image_limits.hpp): a label file covers the CT's grid; 64 layers is far
+// beyond what Slicer writes for a few overlapping bones.
+using ::coxa::imaging::kMaxVoxels;
 constexpr int kMaxLayers = 64;
 constexpr std::int64_t kMaxBytes = std::int64_t{1} << 32;  // 4 GiB of stored voxels
 
