@@ -100,9 +100,11 @@ TEST(InputConsistencyCli, ReportRefusesArraysThatDoNotFitTheMeshOrTheAxes) {
   const fs::path log = dir / "log.txt";
   const fs::path result = dir / "r.h5", sweep = dir / "s.h5";
   ASSERT_EQ(test::run_coxa("analyze " + model.string() + " --out " + result.string()), 0);
-  ASSERT_EQ(test::run_coxa("sweep " + model.string() + " --anterior -5:5:5 --lateral 0:10:5 "
-                           "--out " + sweep.string()),
-            0);
+  // Exit 4 when no pose meets the constraints; the sweep file is written either way.
+  const int sweep_rc = test::run_coxa("sweep " + model.string() +
+                                      " --anterior -5:5:5 --lateral 0:10:5 --out " + sweep.string());
+  ASSERT_TRUE(sweep_rc == 0 || sweep_rc == 4) << sweep_rc;
+  ASSERT_TRUE(fs::exists(sweep));
   // Both draw as written.
   ASSERT_EQ(test::run_coxa("report " + result.string() + " --out " + (dir / "ok1").string()), 0);
   ASSERT_EQ(test::run_coxa("report " + sweep.string() + " --out " + (dir / "ok2").string()), 0);
@@ -136,30 +138,34 @@ TEST(InputConsistencyCli, SweepWithoutCoverageSaysTheLceLimitIsDropped) {
   const std::string grid = " --anterior 0:0:1 --lateral -5:5:5 --json --out ";
   // A cap model written without a pelvis surface or label volume: no coverage per pose.
   {
-    const JointModel cap = test::cap_model_through_mesh_path(25, 21, 90, 12, "no-coverage-cap");
-    ASSERT_EQ(cap.pelvis_surface_mm.triangle_count(), 0u);
+    JointModel cap = test::cap_model_through_mesh_path(25, 21, 90, 12, "no-coverage-cap");
+    cap.pelvis_surface_mm = TriangleMesh{};  // the bones a coverage measure needs: none
     h5::File f = h5::File::create(dir / "cap.h5");
     write_provenance(f, FileProvenance{"", "cpu", "cpu", "prepare"});
     write_model(f, cap);
   }
-  ASSERT_EQ(test::run_coxa("sweep " + (dir / "cap.h5").string() + grid +
-                               (dir / "s1.h5").string(),
-                           log.string()),
-            0);
+  const int rc1 = test::run_coxa("sweep " + (dir / "cap.h5").string() + grid +
+                                     (dir / "s1.h5").string(),
+                                 log.string());
+  EXPECT_TRUE(rc1 == 0 || rc1 == 4) << rc1;
   const std::string without = read_text(log);
   EXPECT_NE(without.find("\"lce_limit_applied\": false"), std::string::npos) << without;
   // --json keeps stderr to warnings, so the message is a warning and names the limit.
-  EXPECT_NE(without.find("sweep.lce_deg_max"), std::string::npos) << without;
-  EXPECT_NE(without.find("warning"), std::string::npos) << without;
+  EXPECT_NE(without.find("warning: the model has neither a label volume nor a pelvis surface"),
+            std::string::npos)
+      << without;
+  EXPECT_NE(without.find("the limit sweep.lce_deg_max = 40 deg is not applied"),
+            std::string::npos)
+      << without;
 
   // The prepared bone model has a pelvis surface: the limit applies.
   const fs::path model = prepared_model(dir);
-  ASSERT_EQ(test::run_coxa("sweep " + model.string() + grid + (dir / "s2.h5").string(),
-                           log.string()),
-            0);
+  const int rc2 =
+      test::run_coxa("sweep " + model.string() + grid + (dir / "s2.h5").string(), log.string());
+  EXPECT_TRUE(rc2 == 0 || rc2 == 4) << rc2;
   const std::string with = read_text(log);
   EXPECT_NE(with.find("\"lce_limit_applied\": true"), std::string::npos) << with;
-  EXPECT_EQ(with.find("sweep.lce_deg_max"), std::string::npos) << with;
+  EXPECT_EQ(with.find("is not applied"), std::string::npos) << with;
 }
 
 }  // namespace
