@@ -17,6 +17,27 @@ option(COXA_BUILD_TESTS "Build the test suite" ON)
 option(COXA_BUILD_BENCH "Build the benchmarks" ON)
 option(COXA_NATIVE "Optimise for the build machine's CPU (-march=native); OFF for binaries that must run on other CPUs" OFF)
 
+# Sanitizers (docs/limits.md, "Fuzzing and sanitizers"). COXA_SANITIZE builds everything with
+# AddressSanitizer + UndefinedBehaviorSanitizer (the `asan` preset: the whole test suite).
+# COXA_FUZZ (clang only) adds libFuzzer's coverage instrumentation and the targets in fuzz/
+# (the `fuzz` preset, tools/fuzz.sh). -fno-sanitize-recover: a UBSan finding fails the run
+# instead of printing a line and carrying on, so a green run means no finding.
+option(COXA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(COXA_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies the sanitizers)" OFF)
+if(COXA_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "COXA_FUZZ=ON needs clang (libFuzzer); CMAKE_CXX_COMPILER is "
+                      "${CMAKE_CXX_COMPILER_ID}. Use the 'fuzz' preset or -DCMAKE_CXX_COMPILER=clang++")
+endif()
+if(COXA_SANITIZE OR COXA_FUZZ)
+  set(coxa_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g1)
+  if(COXA_FUZZ)
+    list(APPEND coxa_sanitizers -fsanitize=fuzzer-no-link)
+  endif()
+  add_compile_options("$<$<COMPILE_LANGUAGE:C,CXX>:${coxa_sanitizers}>")
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(CLI11 REQUIRED)
@@ -39,6 +60,9 @@ if(COXA_BUILD_TESTS)
 endif()
 if(COXA_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(COXA_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 message(STATUS "coxa ${PROJECT_VERSION}: CUDA backend ${COXA_WITH_CUDA}, MPI cohort queue ${COXA_HAVE_MPI}")

@@ -12,6 +12,7 @@ packages=(
   libinsighttoolkit5-dev libboost-graph-dev   # the segmentation (docs/dependencies.md)
   chromium fonts-dejavu-core   # the report's browser test (headless screenshot)
   libopenmpi-dev openmpi-bin
+  clang libclang-rt-14-dev   # libFuzzer and the sanitizer runtimes of tools/fuzz.sh (docs/dependencies.md)
 )
 
 missing=()

@@ -289,7 +289,7 @@ void apply_document(const toml::table& doc, const Source& source, Config& config
     if (name == "schema") continue;
     const Ctx at{std::string(name.str()), where(source, node)};
     const auto sec = std::find_if(sections().begin(), sections().end(),
-                                  [&](const Section& s) { return s.name == name.str(); });
+                                  [&at](const Section& s) { return s.name == at.key; });
     if (sec == sections().end()) {
       fail(at, fmt::format("unknown section [{}]: valid sections are {} (and the top-level "
                            "key schema)",
@@ -303,7 +303,7 @@ void apply_document(const toml::table& doc, const Source& source, Config& config
     for (const auto& [key_name, value] : *table) {
       const Ctx c{fmt::format("{}.{}", name.str(), key_name.str()), where(source, value)};
       const auto key = std::find_if(sec->keys.begin(), sec->keys.end(),
-                                    [&](const Key& k) { return k.name == key_name.str(); });
+                                    [key = std::string(key_name.str())](const Key& k) { return k.name == key; });
       if (key == sec->keys.end()) {
         std::string valid;
         for (const Key& k : sec->keys) valid += (valid.empty() ? "" : ", ") + k.name;
