@@ -45,7 +45,7 @@ for t in "${targets[@]}"; do
   for d in "$seeds/$t" "fuzz/corpus/$t"; do [ -d "$d" ] && seed_dirs+=("$d"); done
   echo "fuzz.sh: $t for ${seconds} s"
   # ASan/UBSan settings of the asan test preset, plus: stop at the first report.
-  if ASAN_OPTIONS="detect_leaks=1:abort_on_error=0" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
+  if ASAN_OPTIONS="detect_leaks=1:abort_on_error=0" LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
      "$exe" -max_total_time="$seconds" -rss_limit_mb="$rss_limit_mb" -malloc_limit_mb="$malloc_limit_mb" \
        -timeout="$timeout_s" -max_len="$max_len" -print_final_stats=1 \
        -artifact_prefix="$artifacts/" "$corpus" "${seed_dirs[@]}" >"$out/$t.log" 2>&1; then

@@ -3,7 +3,8 @@
 // on some files cut short inside an element header; a damaged CT must be an InputError that
 // names the file, and one bad patient must never stop a cohort. The walk only checks that
 // every element header and every defined-length value lies inside the file; anything it does
-// not understand (big-endian or deflated transfer syntaxes, a malformed VR) it leaves to GDCM.
+// not understand (big-endian or deflated transfer syntaxes) it leaves to GDCM; an element whose
+// VR is not two capital letters it reads as GDCM does, as implicit VR.
 #include <array>
 #include <cstdint>
 #include <fstream>
@@ -69,8 +70,13 @@ void check_dicom_structure(const std::filesystem::path& file) {
       length = le32(h + 4);
     } else {
       const char vr[2] = {static_cast<char>(h[4]), static_cast<char>(h[5])};
-      if (!plausible_vr(vr)) return;  // not explicit VR as expected: leave it to GDCM
-      if (long_vr(vr)) {
+      if (!plausible_vr(vr)) {
+        // Not explicit VR as expected. GDCM then reads the element as implicit VR (a 4-byte
+        // length after the tag, its ExplicitImplicitDataElement) and allocates that length
+        // before it reads: the same reading here keeps a claimed 1.5 GB value in a 1.5 kB file
+        // from becoming an allocation (found by fuzz/fuzz_dicom.cpp).
+        length = le32(h + 4);
+      } else if (long_vr(vr)) {
         if (size - pos < 12) truncated("an element header");
         in.read(reinterpret_cast<char*>(h + 8), 4);
         header = 12;

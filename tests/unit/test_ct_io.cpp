@@ -488,6 +488,25 @@ TEST(CtIo, TruncatedDicomHeaderIsAnInputErrorAtEveryCut) {
   EXPECT_EQ(refused, static_cast<int>(std::min<std::size_t>(whole.size(), 1600) - 133));
 }
 
+// Found by fuzz/fuzz_dicom.cpp: an element whose VR bytes are not letters is read by GDCM as
+// implicit VR, so the VR and length bytes become a 4-byte length (here 0x5FFFFFF0, 1.6 GB in a
+// file of ~1 kB) that GDCM allocated before reading. The header walk reads it the same way and
+// refuses it as running past the file's end, before GDCM sees the file.
+TEST(CtIo, DicomElementWithNonLetterVrClaimingGigabytesIsRefusedBeforeGdcm) {
+  const auto folder = scratch("dicom-implicit-huge") / "series";
+  coxa::write_dicom_series(test_volume(false), folder);
+  std::string bytes = read_bytes(folder / "IM0003.dcm");
+  const std::string sop_class("\x08\x00\x16\x00UI", 6);  // (0008,0016) SOP Class UID
+  const std::size_t at = bytes.find(sop_class, 132);
+  ASSERT_NE(at, std::string::npos);
+  const std::string huge("\xF0\xFF\xFF\x5F", 4);  // VR "\xF0\xFF", implicit length 0x5FFFFFF0
+  bytes.replace(at + 4, 4, huge);
+  write_bytes(folder / "IM0003.dcm", bytes);
+  expect_input_error([&] { coxa::read_ct(folder); },
+                     {"IM0003.dcm", "an element's value", "at byte " + std::to_string(at),
+                      "runs past its end"});
+}
+
 TEST(CtIo, RefusesTruncatedNifti) {
   const auto dir = scratch("nifti-truncated");
   coxa::write_nifti(test_volume(true), dir / "ct.nii.gz");
