@@ -14,7 +14,9 @@
 # is then a label only, one run per backend): e.g. issue #19's 54,621-pose 3-D grid, with
 # EXTRA "--set load.cases=[...]" for its three load cases.
 # Prints one JSON array on stdout: per run backend, device, springs, poses, wall_s,
-# poses_per_s, sweep_s (the command's own timing) and failed_poses. Exits 1 if a run fails.
+# poses_per_s, sweep_s (the command's own timing), failed_poses, timings_s (where the command's
+# seconds went: its --json "timings_s") and the CUDA coverage policy (COXA_CUDA_COVERAGE_POLICY,
+# "default" when unset). Exits 1 if a run fails.
 set -euo pipefail
 coxa=$1; work=$2; backends=$3; counts=$4; size=${5:-medium}
 shift $(( $# < 5 ? $# : 5 ))
@@ -45,9 +47,11 @@ for backend in $backends; do
     [ "$rc" -eq 0 ] || [ "$rc" -eq 4 ] || { echo "coxa sweep exited $rc: $json" >&2; exit 1; }
     t1=$(date +%s.%N)
     done_poses=$(field poses "$json"); [ -n "$done_poses" ] || { echo "no poses in: $json" >&2; exit 1; }
+    timings=$(sed -n 's/.*"timings_s": *\({[^}]*}\).*/\1/p' <<<"$json"); [ -n "$timings" ] || timings=null
     awk -v b="$backend" -v d="$(field device "$json")" -v s="$springs" -v p="$done_poses" \
         -v t0="$t0" -v t1="$t1" -v sw="$(field seconds "$json")" -v f="$(field failed_poses "$json")" -v sep="$sep" \
-        'BEGIN { w = t1 - t0; printf "%s  {\"backend\": \"%s\", \"device\": \"%s\", \"springs\": %d, \"poses\": %d, \"wall_s\": %.3f, \"poses_per_s\": %.1f, \"sweep_s\": %s, \"failed_poses\": %d}\n", sep, b, d, s, p, w, p / w, sw, f }'
+        -v tm="$timings" -v cp="${COXA_CUDA_COVERAGE_POLICY:-default}" \
+        'BEGIN { w = t1 - t0; printf "%s  {\"backend\": \"%s\", \"device\": \"%s\", \"springs\": %d, \"poses\": %d, \"wall_s\": %.3f, \"poses_per_s\": %.1f, \"sweep_s\": %s, \"failed_poses\": %d, \"coverage_policy\": \"%s\", \"timings_s\": %s}\n", sep, b, d, s, p, w, p / w, sw, f, cp, tm }'
     sep=","
   done
 done

@@ -49,6 +49,19 @@ int kernel_policy() {
   return p;
 }
 
+// COXA_CUDA_COVERAGE_POLICY picks the coverage kernel's policy by name (kCoveragePolicies).
+int coverage_policy() {
+  const char* env = std::getenv("COXA_CUDA_COVERAGE_POLICY");
+  if (!env || !*env) return cuda::chosen_coverage_policy();
+  const int p = cuda::coverage_policy_index(env);
+  if (p < 0) {
+    std::string known;
+    for (const cuda::CoveragePolicy& k : cuda::kCoveragePolicies) known += (known.empty() ? "" : ", ") + std::string(k.name);
+    throw ConfigError(fmt::format("COXA_CUDA_COVERAGE_POLICY = '{}'; expected one of {}", env, known));
+  }
+  return p;
+}
+
 // Two slots (double buffering) of one DeviceSweep per GPU; a chunk is split evenly over the GPUs.
 class CudaPoseSolver final : public PoseSolver {
  public:
@@ -67,8 +80,9 @@ class CudaPoseSolver final : public PoseSolver {
                                                            req.fields, kernel_policy()));
     if (coverage_) {
       const PoseCoverageView maps = req.device_coverage->view();  // host pointers, copied per GPU
+      const int policy = coverage_policy();
       for (auto& slot : slots_)
-        for (auto& d : slot) d->enable_coverage(maps);
+        for (auto& d : slot) d->enable_coverage(maps, policy);
     }
     spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU{}",
                  gpus_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20),
@@ -93,6 +107,8 @@ class CudaPoseSolver final : public PoseSolver {
     for (int g = 0; g < gpus_; ++g) {
       cuda::DeviceSweep& d = *slots_[s][static_cast<std::size_t>(g)];
       d.wait();
+      solve_s_ += d.kernel_ms() / 1e3;
+      coverage_s_ += d.coverage_ms() / 1e3;
       const auto [lo, hi] = share(g, counts_[s]);
       for (std::size_t i = lo; i < hi; ++i) outcomes[i] = outcome_from_totals(d.totals()[i - lo]);
       if (coverage_)
@@ -100,6 +116,8 @@ class CudaPoseSolver final : public PoseSolver {
       if (fields) std::copy(d.fields(), d.fields() + (hi - lo) * m_, fields + lo * m_);
     }
   }
+  double device_solve_s() const override { return solve_s_; }
+  double device_coverage_s() const override { return coverage_s_; }
 
  private:
   // GPU g's poses [lo, hi) of a chunk of `count`.
@@ -115,6 +133,7 @@ class CudaPoseSolver final : public PoseSolver {
   std::vector<std::unique_ptr<cuda::DeviceSweep>> slots_[2];  // slots_[s][g]: slot s on GPU g
   std::size_t counts_[2] = {0, 0};
   std::vector<double> pose_buffer_;
+  double solve_s_ = 0, coverage_s_ = 0;  // the kernels' event times of the chunks collected
 };
 
 class CudaBackend final : public Backend {

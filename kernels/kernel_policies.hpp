@@ -49,6 +49,36 @@ constexpr int policy_index(std::string_view name) {
 }
 static_assert(chosen_policy() >= 0, "one policy must be the chosen default");
 
+// The coverage kernel's policies (coverage_device.cu), under the same rule as the pose kernel's:
+// COXA_CUDA_COVERAGE_POLICY picks one by name. Both run the shared per-pose code
+// (src/pose/pose_coverage_view.hpp) and give the same measures to the bit on the same device.
+struct CoveragePolicy {
+  const char* name;
+  PolicyRole role;
+  // false: one thread per pose walks every direction (detail::SerialLanes); true: one warp per
+  // pose, its 32 lanes on 32 consecutive area cells or scan steps (coalesced grid reads,
+  // neighbouring map lookups), the sums added by a butterfly.
+  bool warp_per_pose;
+};
+
+inline constexpr CoveragePolicy kCoveragePolicies[] = {
+    {"per_thread", PolicyRole::chosen, false},  // R8's kernel (bench/RESULTS.md)
+    {"per_warp", PolicyRole::experimental, true},
+};
+inline constexpr int kCoveragePolicyCount = static_cast<int>(sizeof(kCoveragePolicies) / sizeof(kCoveragePolicies[0]));
+
+constexpr int chosen_coverage_policy() {
+  for (int i = 0; i < kCoveragePolicyCount; ++i)
+    if (kCoveragePolicies[i].role == PolicyRole::chosen) return i;
+  return -1;
+}
+constexpr int coverage_policy_index(std::string_view name) {
+  for (int i = 0; i < kCoveragePolicyCount; ++i)
+    if (name == kCoveragePolicies[i].name) return i;
+  return -1;
+}
+static_assert(chosen_coverage_policy() >= 0, "one coverage policy must be the chosen default");
+
 inline const char* role_name(PolicyRole r) {
   return r == PolicyRole::reference ? "reference" : r == PolicyRole::chosen ? "chosen" : "experimental";
 }

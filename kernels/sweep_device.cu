@@ -222,9 +222,15 @@ void DeviceSweep::launch(const double* poses, std::size_t count) {
   if (m.coverage) m.coverage->launch(m.d_poses, count, m.stream);
 }
 
-void DeviceSweep::enable_coverage(const detail::PoseCoverageView& host) {
+void DeviceSweep::enable_coverage(const detail::PoseCoverageView& host, int coverage_policy) {
   COXA_CUDA_CHECK(cudaSetDevice(impl_->device));
-  impl_->coverage = std::make_unique<DeviceCoverage>(host, impl_->max_poses);
+  impl_->coverage = std::make_unique<DeviceCoverage>(host, impl_->max_poses, coverage_policy);
+}
+
+double DeviceSweep::coverage_ms() const {
+  if (!impl_->coverage || impl_->count == 0) return 0.0;
+  COXA_CUDA_CHECK(cudaSetDevice(impl_->device));
+  return impl_->coverage->kernel_ms();
 }
 
 const detail::CoverageValues* DeviceSweep::coverage() const {
@@ -245,6 +251,7 @@ std::size_t DeviceSweep::device_bytes() const {
 double DeviceSweep::kernel_ms() const {
   float ms = 0.0f;
   if (impl_->count == 0) return 0.0;
+  COXA_CUDA_CHECK(cudaSetDevice(impl_->device));
   COXA_CUDA_CHECK(cudaEventElapsedTime(&ms, impl_->start, impl_->stop));
   return ms;
 }

@@ -37,10 +37,12 @@ class DeviceSweep {
   const detail::PoseTotals* totals() const;
   // Copies PoseCoverage's maps (host pointers, coverage_device.hpp) to this GPU once; every
   // launch() then also measures each pose's coverage after the pose kernel, on the same stream.
-  void enable_coverage(const detail::PoseCoverageView& host);
+  // coverage_policy: an index into kCoveragePolicies.
+  void enable_coverage(const detail::PoseCoverageView& host, int coverage_policy = chosen_coverage_policy());
   const detail::CoverageValues* coverage() const;  // count of them after wait(); nullptr if not enabled
   const float* fields() const;  // count x n, model triangle order; nullptr without fields
-  double kernel_ms() const;     // the last chunk's kernel time (CUDA events)
+  double kernel_ms() const;     // the last chunk's pose kernel time (CUDA events)
+  double coverage_ms() const;   // the last chunk's coverage kernel time; 0 without coverage
   std::size_t device_bytes() const;  // device memory held (bounded by max_poses)
 
  private:

@@ -13,6 +13,18 @@
 
 namespace coxa {
 
+// Where one sweep's time went, in seconds of wall time on the calling thread unless said
+// otherwise: `coxa sweep --json` prints them ("timings_s") and the benchmarks read them.
+struct SweepTimings {
+  double submit_s = 0;         // enumerating the poses and handing each chunk to the solvers
+  double collect_s = 0;        // in the solvers' collect: the CPU backend's solves, the wait for a GPU
+  double host_coverage_s = 0;  // coverage per pose on the host (0 where the device measures it)
+  double consume_s = 0;        // the consumer (the sweep file's writer)
+  // Device time (CUDA events; summed over GPUs and load cases, so it can exceed the wall time):
+  double device_solve_s = 0;     // the pose kernels
+  double device_coverage_s = 0;  // the coverage kernels
+};
+
 // A backend's half of one sweep: turns chunks of poses into per-pose totals (and pressure maps
 // when the request asks for them). Up to slots() chunks are in flight at once, one per slot;
 // the driver submits a chunk to a free slot and later collects it from that slot.
@@ -33,6 +45,9 @@ class PoseSolver {
   // True when collect() also writes each outcome's coverage (measured on the device from
   // SweepRequest::device_coverage): the driver then does not measure it on the host.
   virtual bool measures_coverage() const { return false; }
+  // The device time of the chunks collected so far (SweepTimings' device fields); 0 on the CPU.
+  virtual double device_solve_s() const { return 0; }
+  virtual double device_coverage_s() const { return 0; }
 };
 
 class Backend {
@@ -50,8 +65,9 @@ class Backend {
   // Every pose of request's grid through this backend's solver (the driver): `consume` gets
   // the chunks in pose order on the calling thread, `progress` (if set) after each. One failed
   // pose is recorded in its outcome, never thrown. Every backend gives the same answers (tests).
-  void sweep(const SweepRequest& request, const ChunkConsumer& consume,
-             const ProgressCallback& progress);
+  // Returns where the time went.
+  SweepTimings sweep(const SweepRequest& request, const ChunkConsumer& consume,
+                     const ProgressCallback& progress);
 };
 
 // True when this build has the CUDA backend and at least one CUDA device is visible.

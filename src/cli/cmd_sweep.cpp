@@ -118,6 +118,7 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
       .integer("poses", static_cast<long long>(poses))
       .integer("failed_poses", static_cast<long long>(failed))
       .num("seconds", seconds)
+      .object("timings_s", pipeline::timings_json(res))
       .str("backend", res.backend)
       .str("device", res.device)
       .num("reduction_pct", reduction)
@@ -144,6 +145,11 @@ int run_sweep(const SweepOptions& o, const GlobalOptions& g) {
   print_json(g, j.text());
 
   spdlog::info("wrote {} ({} poses, {} failed, {:.2f} s)", o.out, poses, failed, seconds);
+  const SweepTimings& t = res.sweep;
+  spdlog::info("time: {:.2f} s before the sweep, {:.2f} s sweeping ({:.2f} s in the solver, {:.2f} s host "
+               "coverage, {:.2f} s writing; device {:.2f} s solving, {:.2f} s coverage), {:.2f} s after",
+               res.setup_s, res.sweep_s, t.collect_s, t.host_coverage_s, t.consume_s, t.device_solve_s,
+               t.device_coverage_s, res.after_s);
   if (failed) spdlog::warn("{} of {} poses gave no answer (see /sweep/status)", failed, poses);
   if (!opt.found) {
     if (failed == poses)

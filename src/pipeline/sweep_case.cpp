@@ -121,6 +121,22 @@ std::string grid_text(const PoseGrid& grid) {
 }
 }  // namespace
 
+JsonObject timings_json(const SweepCaseResult& r) {
+  const SweepTimings& t = r.sweep;
+  JsonObject j;
+  j.num("total", r.seconds)
+      .num("setup", r.setup_s)
+      .num("sweep", r.sweep_s)
+      .num("sweep_submit", t.submit_s)
+      .num("sweep_collect", t.collect_s)
+      .num("sweep_host_coverage", t.host_coverage_s)
+      .num("sweep_write", t.consume_s)
+      .num("device_solve", t.device_solve_s)
+      .num("device_coverage", t.device_coverage_s)
+      .num("after", r.after_s);
+  return j;
+}
+
 SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   const Config& config = rq.config;
   const PoseGrid grid = sweep_grid(config.sweep);
@@ -215,13 +231,16 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
     std::optional<SweepCasesWriter> cases_writer;
     if (!req.cases.empty()) cases_writer.emplace(file, req.cases, req.objective, grid);
     Progress progress(rq.progress);
-    backend->sweep(
+    const auto t_sweep = Clock::now();
+    res.setup_s = std::chrono::duration<double>(t_sweep - t0).count();
+    res.sweep = backend->sweep(
         req,
         [&](const SweepChunk& c) {
           writer.write_chunk(c);
           if (cases_writer) cases_writer->write_chunk(c);
         },
         [&](std::size_t done, std::size_t total) { progress(done, total); });
+    res.sweep_s = std::chrono::duration<double>(Clock::now() - t_sweep).count();
     res.admissibility = judge_coverage(writer.coverage(), limits);
     res.limits = limits;
     const OptimumSearch search = writer.optimum_search(
@@ -282,6 +301,7 @@ SweepCaseResult run_sweep_case(const SweepCaseRequest& rq) {
   }
   target.commit();
   res.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  res.after_s = res.seconds - res.setup_s - res.sweep_s;
   res.grid = grid;
   if (const GridAxis* a = grid.axis(Motion::anterior_deg)) res.anterior_deg = a->values;
   if (const GridAxis* l = grid.axis(Motion::lateral_deg)) res.lateral_deg = l->values;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/json_writer.hpp"
+#include "coxa/backend.hpp"
 #include "coxa/config.hpp"
 #include "coxa/contact_solver.hpp"
 #include "coxa/coverage.hpp"
@@ -57,6 +58,11 @@ struct SweepCaseResult {
   Coverage optimum_coverage;        // every measure at the optimum (NaN when none was found)
   std::size_t poses = 0, failed_poses = 0;
   double seconds = 0;
+  // Where the seconds went: before the sweep (model read, fragment cut, coverage maps, the
+  // unmoved pose), the grid's sweep (its own split in `sweep`), and after it (optimum, robust
+  // optimum with its local sweeps, the file's last datasets).
+  double setup_s = 0, sweep_s = 0, after_s = 0;
+  SweepTimings sweep;
   std::string backend, device;      // what solved it
   double reduction_pct = 0;         // 100 (baseline - optimum) / baseline; NaN if either is missing
   PoseGrid grid;                                  // every axis of the sweep, in order
@@ -72,6 +78,9 @@ JsonObject optimum_json(const SweepOptimum& optimum, const PoseGrid* grid = null
                         const Coverage* coverage = nullptr);
 // The limits applied: per measure {min, max, unit, applied, poses_ruled_out}, or null.
 JsonObject limits_json(const CoverageLimits& limits, const Admissibility& admissibility);
+
+// The seconds of a result as --json prints them ("timings_s").
+JsonObject timings_json(const SweepCaseResult& result);
 
 // Throws ConfigError / InputError / IoError / BackendUnavailable; a pose that fails is recorded
 // in the file and counted, never thrown.

@@ -130,15 +130,19 @@ COXA_HD double coverage_depth(const PoseCoverageView& v, const CoverageMove& m, 
 }
 
 // The pose's label measures (no calibration): measure_coverage's definitions over the depth.
-COXA_HD CoverageValues pose_label_coverage(const PoseCoverageView& v, const double* r9, const double* t3) {
+// Lanes: SerialLanes (one thread evaluates every direction) or the per-warp kernel's lanes
+// (coverage_scan.hpp); both give the same measures to the bit.
+template <typename Lanes>
+COXA_HD CoverageValues pose_label_coverage(const PoseCoverageView& v, const double* r9, const double* t3,
+                                           const Lanes& lanes) {
   const CoverageMove m = coverage_move(v, r9, t3);
   const auto test = [&](double r) { return covers_head(r, v.head_radius_mm, v.max_gap_mm) ? r : -1.0; };
   const auto covered = [&](Vec3 d) { return test(coverage_depth(v, m, d)); };
   CoverageValues c;
-  rim_measures(covered, v.head_radius_mm, c);
+  rim_measures(lanes, covered, v.head_radius_mm, c);
   const CoverageGridView& g = v.grid;
   area_measures(
-      g,
+      lanes, g,
       [&](std::int64_t e) {
         // A cell beyond the pose's reach finds no fragment: its depth is the fixed pelvis's,
         // what coverage_depth returns there, without the fragment lookups (most of a pose's
@@ -152,15 +156,25 @@ COXA_HD CoverageValues pose_label_coverage(const PoseCoverageView& v, const doub
   return c;
 }
 
+COXA_HD CoverageValues pose_label_coverage(const PoseCoverageView& v, const double* r9, const double* t3) {
+  return pose_label_coverage(v, r9, t3, SerialLanes{});
+}
+
 // The pose's coverage as PoseCoverage::at reports it: the label measures, rim-calibrated.
-COXA_HD CoverageValues pose_coverage(const PoseCoverageView& v, const double* r9, const double* t3) {
-  CoverageValues c = pose_label_coverage(v, r9, t3);
+template <typename Lanes>
+COXA_HD CoverageValues pose_coverage(const PoseCoverageView& v, const double* r9, const double* t3,
+                                     const Lanes& lanes) {
+  CoverageValues c = pose_label_coverage(v, r9, t3, lanes);
   c.lce_deg += v.lce_offset_deg;
   c.ace_deg += v.ace_offset_deg;
   c.acetabular_index_deg += v.acetabular_index_offset_deg;
   c.extrusion_index_pct += v.extrusion_index_offset_pct;
   c.acetabular_version_deg += v.acetabular_version_offset_deg;
   return c;
+}
+
+COXA_HD CoverageValues pose_coverage(const PoseCoverageView& v, const double* r9, const double* t3) {
+  return pose_coverage(v, r9, t3, SerialLanes{});
 }
 
 }  // namespace coxa::detail

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <deque>
 #include <limits>
 #include <vector>
@@ -50,16 +51,24 @@ std::size_t Backend::chunk_poses(const SweepRequest& request) const {
   return std::max<std::size_t>(1, request.chunk_poses);
 }
 
-void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
-                    const ProgressCallback& progress) {
+SweepTimings Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
+                            const ProgressCallback& progress) {
   if (!req.model) throw ConfigError("sweep: no model");
   check_formulation(req.formulation);
+  SweepTimings timings;
   const std::size_t total = pose_count(req);
   if (total == 0) {
     pose_solver(req, 1);  // an empty grid still builds the tables, so bad parameters still throw
     for (const SweepRequest& r : case_requests(req)) pose_solver(r, 1);
-    return;
+    return timings;
   }
+  using Clock = std::chrono::steady_clock;
+  // Adds the seconds since `since` to `to` and restarts the clock.
+  auto lap = [](Clock::time_point& since, double& to) {
+    const Clock::time_point now = Clock::now();
+    to += std::chrono::duration<double>(now - since).count();
+    since = now;
+  };
   const std::size_t chunk = std::max<std::size_t>(1, chunk_poses(req));
   const std::size_t m = req.model->surface.size();
   const int threads = host_threads();
@@ -86,6 +95,7 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
 
   std::deque<InFlight> flight;  // submitted, in pose order; at most one chunk per slot
   std::size_t next = 0, submitted = 0;
+  Clock::time_point clock = Clock::now();
   while (next < total || !flight.empty()) {
     // Every free slot gets the next chunk, so the device solves ahead while the host measures
     // and consumes the oldest one.
@@ -98,6 +108,7 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
       for (const auto& solver : solvers) solver->submit(f.slot, f.poses.data(), f.poses.size());
       next += f.poses.size();
     }
+    lap(clock, timings.submit_s);
     const InFlight& f = flight.front();
     const std::size_t count = f.poses.size();
     // Coverage on the host (label depth maps): measured here, it overlaps the device's solve;
@@ -105,6 +116,7 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
     std::vector<Coverage> coverage(count, Coverage::unknown());
     if (req.coverage && !device_coverage)
       sweep::parallel_for(count, threads, [&](std::size_t i) { coverage[i] = req.coverage(f.poses[i]); });
+    lap(clock, timings.host_coverage_s);
     auto take_device_coverage = [&](const std::vector<PoseOutcome>& first) {
       if (device_coverage)
         for (std::size_t i = 0; i < count; ++i) coverage[i] = first[i].coverage;
@@ -115,12 +127,14 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
     if (req.fields) out.pressure_mpa.assign(count * m, 0.0f);
     if (req.cases.empty()) {
       solvers.front()->collect(f.slot, out.outcomes.data(), req.fields ? out.pressure_mpa.data() : nullptr);
+      lap(clock, timings.collect_s);
       take_device_coverage(out.outcomes);
       for (std::size_t i = 0; i < count; ++i) fill_defaults(out.outcomes[i], coverage[i]);
     } else {
       out.case_outcomes.assign(solvers.size(), std::vector<PoseOutcome>(count));
       for (std::size_t k = 0; k < solvers.size(); ++k)
         solvers[k]->collect(f.slot, out.case_outcomes[k].data(), req.fields ? out.pressure_mpa.data() : nullptr);
+      lap(clock, timings.collect_s);
       take_device_coverage(out.case_outcomes.front());
       for (std::size_t k = 0; k < solvers.size(); ++k)
         for (std::size_t i = 0; i < count; ++i) fill_defaults(out.case_outcomes[k][i], coverage[i]);
@@ -133,7 +147,13 @@ void Backend::sweep(const SweepRequest& req, const ChunkConsumer& consume,
     consume(out);
     if (progress) progress(f.first + count, total);
     flight.pop_front();
+    lap(clock, timings.consume_s);  // with the defaults filled and the cases combined
   }
+  for (const auto& solver : solvers) {
+    timings.device_solve_s += solver->device_solve_s();
+    timings.device_coverage_s += solver->device_coverage_s();
+  }
+  return timings;
 }
 
 }  // namespace coxa

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <random>
 #include <string>
@@ -132,22 +133,27 @@ int expect_same(const SweepRequest& req) {
   return ok;
 }
 
-// Runs fn once per kernel policy of the one table (kernel_policies.hpp) with
-// COXA_CUDA_KERNEL_POLICY set to its name (the backend reads it when it is made), then restores
-// the variable: every kept policy is checked, whichever is the default.
-template <class Fn>
-void for_each_policy(Fn fn) {
-  const char* before = std::getenv("COXA_CUDA_KERNEL_POLICY");
+// Runs fn once per policy of a table (kernel_policies.hpp) with the variable `env` set to its
+// name (the backend reads it when it is made), then restores the variable: every kept policy is
+// checked, whichever is the default.
+template <class Table, class Fn>
+void for_each_named(const char* env, const Table& table, Fn fn) {
+  const char* before = std::getenv(env);
   const std::string saved = before ? before : "";
-  for (const cuda::KernelPolicy& policy : cuda::kKernelPolicies) {
-    SCOPED_TRACE(std::string("kernel policy ") + policy.name + " (" + cuda::role_name(policy.role) + ")");
-    ::setenv("COXA_CUDA_KERNEL_POLICY", policy.name, 1);
-    fn();
+  for (const auto& policy : table) {
+    SCOPED_TRACE(std::string(env) + "=" + policy.name + " (" + cuda::role_name(policy.role) + ")");
+    ::setenv(env, policy.name, 1);
+    fn(policy.name);
   }
   if (before)
-    ::setenv("COXA_CUDA_KERNEL_POLICY", saved.c_str(), 1);
+    ::setenv(env, saved.c_str(), 1);
   else
-    ::unsetenv("COXA_CUDA_KERNEL_POLICY");
+    ::unsetenv(env);
+}
+
+template <class Fn>
+void for_each_policy(Fn fn) {
+  for_each_named("COXA_CUDA_KERNEL_POLICY", cuda::kKernelPolicies, [&](const char*) { fn(); });
 }
 
 // Seeded random sockets, loads, cuts and grids; every trial compared pose by pose. With
@@ -329,12 +335,7 @@ TEST(CudaSweep, CoverageFromTheDeviceEqualsTheHostsPoseByPose) {
                        {Motion::axial_deg, {-6, 0, 7}}, {Motion::medial_mm, {0, 2.5}},
                        {Motion::distal_mm, {-1.5, 0}}});
   req.chunk_poses = 50;  // several chunks through the two-slot pipeline
-  auto gpu = make_backend("cuda");
-  const Collected b = run(*gpu, req);
-  EXPECT_EQ(host_calls.load(), 0) << "the driver measured coverage on the host";
   const std::size_t poses = req.grid.pose_count();
-  ASSERT_EQ(b.outcomes.size(), poses);
-
   const detail::CoverageGrid& g = detail::coverage_grid();
   double max_cell = 0;
   for (std::size_t e = 0; e < g.size(); ++e) max_cell = std::max(max_cell, g.w_head[e] / g.total_head);
@@ -344,31 +345,55 @@ TEST(CudaSweep, CoverageFromTheDeviceEqualsTheHostsPoseByPose) {
   const char* names[] = {"lce", "ace", "acetabular index", "head coverage", "extrusion index",
                          "anterior wall", "posterior wall", "version"};
   const double bounds[] = {step, step, 1.0, cell_pct, 1.0, cell_pct, cell_pct, 1.0};
-  double worst[8] = {0};
-  int differing = 0;
-  for (std::size_t i = 0; i < poses; ++i) {
-    const Pose p = req.grid.pose_at(i);
-    const Coverage h = maps.at(p), d = b.outcomes[i].coverage;
-    const double x[] = {h.lce_deg, h.ace_deg, h.acetabular_index_deg, h.head_coverage_pct,
-                        h.extrusion_index_pct, h.anterior_wall_pct, h.posterior_wall_pct, h.acetabular_version_deg};
-    const double y[] = {d.lce_deg, d.ace_deg, d.acetabular_index_deg, d.head_coverage_pct,
-                        d.extrusion_index_pct, d.anterior_wall_pct, d.posterior_wall_pct, d.acetabular_version_deg};
-    bool differs = false;
-    for (int k = 0; k < 8; ++k) {
-      EXPECT_EQ(std::isnan(x[k]), std::isnan(y[k])) << names[k] << " pose " << i;
-      if (std::isnan(x[k]) || std::isnan(y[k])) continue;
-      const double e = std::abs(x[k] - y[k]);
-      worst[k] = std::max(worst[k], e);
-      differs = differs || e > 1e-9;
-      EXPECT_LE(e, bounds[k]) << names[k] << " pose " << i << ": host " << x[k] << ", device " << y[k];
+  std::vector<Coverage> host(poses);
+  for (std::size_t i = 0; i < poses; ++i) host[i] = maps.at(req.grid.pose_at(i));
+  std::vector<std::vector<Coverage>> by_policy;
+  for_each_named("COXA_CUDA_COVERAGE_POLICY", cuda::kCoveragePolicies, [&](const char* policy) {
+    host_calls = 0;
+    auto gpu = make_backend("cuda");
+    const Collected b = run(*gpu, req);
+    EXPECT_EQ(host_calls.load(), 0) << "the driver measured coverage on the host";
+    ASSERT_EQ(b.outcomes.size(), poses);
+    double worst[8] = {0};
+    int differing = 0;
+    std::vector<Coverage>& mine = by_policy.emplace_back();
+    for (std::size_t i = 0; i < poses; ++i) {
+      const Coverage& h = host[i];
+      const Coverage d = b.outcomes[i].coverage;
+      mine.push_back(d);
+      const double x[] = {h.lce_deg, h.ace_deg, h.acetabular_index_deg, h.head_coverage_pct,
+                          h.extrusion_index_pct, h.anterior_wall_pct, h.posterior_wall_pct, h.acetabular_version_deg};
+      const double y[] = {d.lce_deg, d.ace_deg, d.acetabular_index_deg, d.head_coverage_pct,
+                          d.extrusion_index_pct, d.anterior_wall_pct, d.posterior_wall_pct, d.acetabular_version_deg};
+      bool differs = false;
+      for (int k = 0; k < 8; ++k) {
+        EXPECT_EQ(std::isnan(x[k]), std::isnan(y[k])) << names[k] << " pose " << i;
+        if (std::isnan(x[k]) || std::isnan(y[k])) continue;
+        const double e = std::abs(x[k] - y[k]);
+        worst[k] = std::max(worst[k], e);
+        differs = differs || e > 1e-9;
+        EXPECT_LE(e, bounds[k]) << names[k] << " pose " << i << ": host " << x[k] << ", device " << y[k];
+      }
+      differing += differs;
     }
-    differing += differs;
+    // A bin flip is a last-bits event at a bin boundary: most poses agree on every measure.
+    EXPECT_LE(10 * differing, static_cast<int>(poses)) << "poses whose device coverage differs beyond 1e-9";
+    std::printf("[ cuda ] coverage policy %s: %zu poses from the device, %d differ from the host beyond 1e-9; "
+                "largest differences lce %.3g ace %.3g AI %.3g head %.3g EI %.3g anterior %.3g posterior %.3g "
+                "version %.3g\n",
+                policy, poses, differing, worst[0], worst[1], worst[2], worst[3], worst[4], worst[5], worst[6],
+                worst[7]);
+  });
+  // The policies against each other (the same shared code, compiled into two kernels): reported.
+  if (by_policy.size() == 2) {
+    int same = 0;
+    for (std::size_t i = 0; i < poses; ++i) {
+      const Coverage &a = by_policy[0][i], &b = by_policy[1][i];
+      same += std::memcmp(&a, &b, sizeof(Coverage)) == 0;
+    }
+    std::printf("[ cuda ] coverage policies %s and %s: %d of %zu poses equal to the bit\n",
+                cuda::kCoveragePolicies[0].name, cuda::kCoveragePolicies[1].name, same, poses);
   }
-  // A bin flip is a last-bits event at a bin boundary: most poses agree on every measure.
-  EXPECT_LE(10 * differing, static_cast<int>(poses)) << "poses whose device coverage differs beyond 1e-9";
-  std::printf("[ cuda ] coverage of %zu poses from the device: %d differ from the host beyond 1e-9; largest "
-              "differences lce %.3g ace %.3g AI %.3g head %.3g EI %.3g anterior %.3g posterior %.3g version %.3g\n",
-              poses, differing, worst[0], worst[1], worst[2], worst[3], worst[4], worst[5], worst[6], worst[7]);
 }
 
 TEST(CudaSweep, AutoPicksTheGpuAndSaysSo) {

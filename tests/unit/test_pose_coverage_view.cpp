@@ -1,7 +1,8 @@
 // The per-pose coverage written once for host and device (src/pose/pose_coverage_view.hpp,
 // coverage_scan.hpp) against the host code it replaced (tests/pose_coverage_oracle.hpp: the old
 // Eigen templates and lookups, verbatim), to the bit: on the CT phantom's label maps and on a
-// mesh model's ray-cast maps (the rim-point measures to 1e-12, see expect_same_bits), for many seeded random poses - centred ones (the map-back's exact
+// mesh model's ray-cast maps (the rim-point measures and the area sums to 1e-12, see
+// expect_same_bits), for many seeded random poses - centred ones (the map-back's exact
 // branch, o + t = R o), off-centre ones with translations up to 4 mm (the shell branch, one and
 // two radius steps) and the unmoved pose - and for measure_coverage over an analytic depth.
 #include <gtest/gtest.h>
@@ -31,23 +32,35 @@
 namespace coxa {
 namespace {
 
-// The measures the bins decide (LCE, ACE: multiples of the scan step; the three percentages: sums
-// of the area cells covered) to the bit; the three computed from rim points (Tonnis, extrusion
-// index, version: products, differences, atan2 and the shell's |q|) to 1e-12 (degrees or %), because
-// GCC contracts multiply-adds into FMAs (-march=native) differently in the Eigen expressions than
-// in the plain ones: a few ulp of the rim points, which the differences near a zero angle or index
-// amplify in relative terms (seen: 4e-15). A lookup that changed bin would move them by far more.
-void expect_same_bits(const Coverage& a, const Coverage& b, const std::string& what, double* worst = nullptr) {
+// Against the oracle: the measures the bins decide (LCE, ACE: multiples of the scan step) to the
+// bit; the three percentages (sums of the area cells covered) to 1e-11 %, because the shared code
+// adds the cells in 32 interleaved partial sums (the order a warp adds them in, SerialLanes in
+// coverage_scan.hpp) and the oracle in grid order, whose rounding over 32,400 terms reaches a
+// few hundred ulp (seen: 2.4e-12 % of 56 %); one cell found differently would move them by its
+// weight, over 100 times that tolerance for the smallest cell (checked below, seen: 2.6e-8 %); the three computed from
+// rim points (Tonnis, extrusion index, version: products, differences, atan2 and the shell's |q|)
+// to 1e-12 (degrees or %), because GCC contracts multiply-adds into FMAs (-march=native)
+// differently in the Eigen expressions than in the plain ones: a few ulp of the rim points, which
+// the differences near a zero angle or index amplify in relative terms (seen: 4e-15). A lookup
+// that changed bin would move them by far more. Shared code against shared code: every measure
+// to the bit (same_code).
+enum class Against { oracle, same_code };
+constexpr double kAreaSumTolerancePct = 1e-11;
+void expect_same_bits(const Coverage& a, const Coverage& b, const std::string& what, double* worst = nullptr,
+                      Against against = Against::oracle) {
   const double x[] = {a.lce_deg, a.ace_deg, a.acetabular_index_deg, a.head_coverage_pct,
                       a.extrusion_index_pct, a.anterior_wall_pct, a.posterior_wall_pct, a.acetabular_version_deg};
   const double y[] = {b.lce_deg, b.ace_deg, b.acetabular_index_deg, b.head_coverage_pct,
                       b.extrusion_index_pct, b.anterior_wall_pct, b.posterior_wall_pct, b.acetabular_version_deg};
-  const bool from_rim_points[] = {false, false, true, false, true, false, false, true};
+  const bool from_bins[] = {true, true, false, false, false, false, false, false};
+  const bool area_sum[] = {false, false, false, true, false, true, true, false};
   for (int i = 0; i < 8; ++i) {
     EXPECT_EQ(std::isnan(x[i]), std::isnan(y[i])) << what << ", measure " << i;
-    if (!from_rim_points[i] || std::isnan(x[i]) || std::isnan(y[i])) {
+    if (against == Against::same_code || from_bins[i] || std::isnan(x[i]) || std::isnan(y[i])) {
       EXPECT_EQ(std::bit_cast<std::uint64_t>(x[i]), std::bit_cast<std::uint64_t>(y[i]))
           << what << ", measure " << i << ": " << x[i] << " vs " << y[i];
+    } else if (area_sum[i]) {
+      EXPECT_NEAR(x[i], y[i], kAreaSumTolerancePct) << what << ", measure " << i;
     } else {
       EXPECT_NEAR(x[i], y[i], 1e-12) << what << ", measure " << i;
       if (worst) *worst = std::max(*worst, std::abs(x[i] - y[i]));
@@ -130,8 +143,10 @@ void expect_equal_to_old_host_code(const Case& c, unsigned seed) {
     // The shared code over the pose as the kernels receive it (pose_transform), as the GPU runs it.
     double r9[9], t3[3];
     pose_transform(p, r9, t3);
-    expect_same_bits(detail::to_coverage(detail::pose_coverage(c.coverage->view(), r9, t3)), old.at(p),
-                     what + " (shared)");
+    const Coverage shared = detail::to_coverage(detail::pose_coverage(c.coverage->view(), r9, t3));
+    expect_same_bits(shared, old.at(p), what + " (shared)");
+    // PoseCoverage::at is the shared code.
+    expect_same_bits(c.coverage->at(p), shared, what + " (at)", nullptr, Against::same_code);
     (old.moved(p).exact ? exact : shell) += 1;
   }
   std::printf("[ coverage ] %d centred and %d translated poses; rim-point measures at most %.3g from the old code\n",
@@ -221,7 +236,8 @@ void expect_skipped_cells_see_no_fragment(const Case& c, unsigned seed) {
     }
     cells += static_cast<double>(v.grid.size);
     expect_same_bits(detail::to_coverage(detail::pose_label_coverage(v, r9, t3)),
-                     detail::to_coverage(detail::pose_label_coverage(unskipped, r9, t3)), "skip vs no skip");
+                     detail::to_coverage(detail::pose_label_coverage(unskipped, r9, t3)), "skip vs no skip",
+                     nullptr, Against::same_code);
   }
   std::printf("[ coverage ] %.1f %% of the area cells skipped over %zu poses\n", 100.0 * skipped / cells,
               poses.size());
@@ -242,6 +258,17 @@ TEST(PoseCoverageView, DescribesThePoseCoverage) {
   EXPECT_DOUBLE_EQ(v.inv_bin_rad, 180.0 / c.coverage->bin_deg() / std::numbers::pi);
   EXPECT_EQ(v.grid.size, static_cast<std::int64_t>(detail::coverage_grid().size()));
   EXPECT_EQ(v.grid.dirs, detail::coverage_grid().dirs.data());
+  // The area sums' tolerance against the oracle (expect_same_bits) is far below what one cell
+  // found differently moves them by.
+  double smallest_pct = 100.0;
+  for (std::int64_t e = 0; e < v.grid.size; ++e) {
+    if (v.grid.w_head[e] > 0) smallest_pct = std::min(smallest_pct, 100.0 * v.grid.w_head[e] / v.grid.total_head);
+    if (v.grid.w_anterior[e] > 0)
+      smallest_pct = std::min(smallest_pct, 100.0 * v.grid.w_anterior[e] / v.grid.total_anterior);
+    if (v.grid.w_posterior[e] > 0)
+      smallest_pct = std::min(smallest_pct, 100.0 * v.grid.w_posterior[e] / v.grid.total_posterior);
+  }
+  EXPECT_GT(smallest_pct, 100 * kAreaSumTolerancePct);
   EXPECT_EQ(v.lce_offset_deg, c.coverage->calibration().lce_deg);
   EXPECT_EQ(v.shell_radius_mm, c.coverage->shell_radius_mm());
   EXPECT_EQ(v.head_radius_mm, c.model.head_radius_mm);
