@@ -43,6 +43,12 @@ if(COXA_BUILD_TESTS)
   add_test(NAME bench_smoke_sweep_e2e
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_sweep_e2e.sh $<TARGET_FILE:coxa>
                    ${CMAKE_CURRENT_BINARY_DIR}/smoke_sweep_e2e cpu 100 small)
+  # CI's regression check on the CPU speed of the user's command: a ratio against a calibration
+  # in the same run (bench/check_cpu_regression.sh, bench/cpu_regression_baseline.json).
+  add_test(NAME bench_regression_cpu_sweep
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_cpu_regression.sh $<TARGET_FILE:coxa>
+                   $<TARGET_FILE:coxa_bench_sweep> ${CMAKE_CURRENT_BINARY_DIR}/regression_cpu_sweep)
+  set_tests_properties(bench_regression_cpu_sweep PROPERTIES RUN_SERIAL TRUE)
   add_test(NAME bench_smoke_cohort
            COMMAND ${CMAKE_COMMAND}
                    -DSCRIPT=${CMAKE_CURRENT_SOURCE_DIR}/bench_cohort.sh
