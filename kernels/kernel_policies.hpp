@@ -61,9 +61,12 @@ struct CoveragePolicy {
   bool warp_per_pose;
 };
 
+// per_warp won on an H200 (bench/RESULTS.md, R9: 6.2 against 30.9 ms at 9,801 poses, 498 against
+// 521 ms over 1M poses, the same answers to the bit), so it is the default; per_thread, R8's
+// kernel, stays as the reference.
 inline constexpr CoveragePolicy kCoveragePolicies[] = {
-    {"per_thread", PolicyRole::chosen, false},  // R8's kernel (bench/RESULTS.md)
-    {"per_warp", PolicyRole::experimental, true},
+    {"per_thread", PolicyRole::reference, false},
+    {"per_warp", PolicyRole::chosen, true},
 };
 inline constexpr int kCoveragePolicyCount = static_cast<int>(sizeof(kCoveragePolicies) / sizeof(kCoveragePolicies[0]));
 

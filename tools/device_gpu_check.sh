@@ -19,7 +19,9 @@ set -uo pipefail
 RESULT=${OUT:-/tmp/coxa-out}
 OUT=/tmp/coxa-work
 mkdir -p "$RESULT" "$OUT"
-publish() { tar -czf "$RESULT/all.tar.gz.tmp" -C "$OUT" . && mv "$RESULT/all.tar.gz.tmp" "$RESULT/all.tar.gz"; }
+PACK=${COXA_CHECK_SANITIZE_ONLY:+sanitizers}
+PACK=${PACK:-all}.tar.gz
+publish() { tar -czf "$RESULT/$PACK.tmp" -C "$OUT" . && mv "$RESULT/$PACK.tmp" "$RESULT/$PACK"; }
 for f in .device/debs/*.deb; do dpkg -x "$f" /opt/coxa-deps; done
 export CMAKE_PREFIX_PATH=/opt/coxa-deps/usr
 # Debian installs ITK's libraries in /usr/lib itself, the rest in the multiarch folder.
@@ -59,6 +61,9 @@ cuobjdump -sass build/gpu/kernels/libcoxa_cuda.a >/tmp/kernels.sass 2>&1 && \
   gzip -c /tmp/kernels.sass >"$OUT/kernels.sass.gz"
 publish
 cd build/gpu
+# COXA_CHECK_SANITIZE_ONLY=1: only the sanitizer runs (a second call of this script in one lease,
+# after other work: the tests and the benchmark ran in the first).
+if [ -z "${COXA_CHECK_SANITIZE_ONLY:-}" ]; then
 ./tests/coxa_gpu_tests --gtest_filter='CudaSweep*:Backend*' 2>&1 | tee "$OUT/gpu_tests.log" | grep -E "^\[ *(OK|FAILED|SKIPPED|PASSED|  cuda) |cuda \]|Failure|expected|Which is" | head -60
 for policy in ${COXA_CHECK_POLICIES:-}; do
   COXA_CUDA_KERNEL_POLICY=$policy ./tests/coxa_gpu_tests --gtest_filter='CudaSweep.Equals*' >"$OUT/gpu_tests_policy_$policy.log" 2>&1
@@ -68,6 +73,7 @@ publish
 timeout 300 ./bench/coxa_bench_cuda_sweep "$@" >"$OUT/bench_cuda_sweep.json" 2>"$OUT/bench_cuda_sweep.log"
 echo "bench exit $?"; cat "$OUT/bench_cuda_sweep.json"
 publish
+fi
 # COXA_CHECK_NCU=1: Nsight Compute on one launch of each kernel of COXA_CHECK_NCU_POLICIES
 # (default lockstep, the chosen policy) at 100k poses: the details page (throughput, occupancy, stall reasons) and the
 # SASS with its sampled stalls per instruction (source page, CSV, gzipped) - where the time goes.

@@ -24,7 +24,7 @@ double value_of(const PoseOutcome& o, int q) {
 
 SweepCasesWriter::SweepCasesWriter(h5::File& file, const std::vector<LoadCaseParams>& cases,
                                    LoadObjective objective, PoseGrid grid)
-    : file_(file), grid_(std::move(grid)) {
+    : file_(file), grid_(std::move(grid)), maps_(file, grid_) {
   const std::vector<hsize> dims = sweep_dims(grid_);
   const h5::Storage storage = sweep_storage(grid_);
   file_.create_group("/sweep/cases");
@@ -40,8 +40,12 @@ SweepCasesWriter::SweepCasesWriter(h5::File& file, const std::vector<LoadCasePar
     file_.set_attr(g, "magnitude_n", c.load.magnitude_n);
     file_.write(g + "/force_n", std::vector<double>{c.load.force_n.x(), c.load.force_n.y(), c.load.force_n.z()}, {3}, "N");
     file_.write(g + "/direction", std::vector<double>{c.load.direction.x(), c.load.direction.y(), c.load.direction.z()}, {3}, "1");
-    for (int q = 0; q < 3; ++q) file_.create_f64(g + "/" + kMaps[q], dims, kUnits[q], storage);
+    for (int q = 0; q < 3; ++q) {
+      file_.create_f64(g + "/" + kMaps[q], dims, kUnits[q], storage);
+      maps_.add_f64(g + "/" + kMaps[q]);
+    }
     file_.create_i32(g + "/status", dims, "", storage);
+    maps_.add_i32(g + "/status");
     file_.set_attr(g + "/status", "names", solve_status_names());
     names_.push_back(c.name);
     peak_.emplace_back(grid_.pose_count(), std::numeric_limits<double>::quiet_NaN());
@@ -57,21 +61,12 @@ void SweepCasesWriter::write_chunk(const SweepChunk& chunk) {
   for (std::size_t k = 0; k < names_.size(); ++k) {
     const std::vector<PoseOutcome>& o = chunk.case_outcomes[k];
     for (std::size_t i = 0; i < count; ++i) peak_[k][chunk.first_pose + i] = o[i].peak_pressure_mpa;
-    // One hyperslab per row piece, as the /sweep writer does.
-    for_each_row_piece(grid_, chunk.first_pose, count,
-                       [&](const std::vector<hsize>& offset, const std::vector<hsize>& extent,
-                           std::size_t i, std::size_t len) {
-                         std::vector<double> values(len);
-                         for (int q = 0; q < 3; ++q) {
-                           for (std::size_t j = 0; j < len; ++j) values[j] = value_of(o[i + j], q);
-                           file_.write_slab(group(names_[k]) + "/" + kMaps[q], values, offset, extent);
-                         }
-                         std::vector<std::int32_t> status(len);
-                         for (std::size_t j = 0; j < len; ++j)
-                           status[j] = static_cast<std::int32_t>(o[i + j].status);
-                         file_.write_slab(group(names_[k]) + "/status", status, offset, extent);
-                       });
+    for (const PoseOutcome& p : o) {
+      for (int q = 0; q < 3; ++q) maps_.push(4 * k + static_cast<std::size_t>(q), value_of(p, q));
+      maps_.push(4 * k + 3, static_cast<std::int32_t>(p.status));
+    }
   }
+  maps_.commit(count);
   written_ += count;
 }
 

@@ -10,6 +10,7 @@
 #include "coxa/sweep.hpp"
 #include "coxa/pose_grid.hpp"
 #include "io/hdf5_file.hpp"
+#include "io/pose_maps_writer.hpp"
 
 namespace coxa {
 
@@ -35,6 +36,7 @@ class SweepCasesWriter {
   std::vector<std::string> names_;
   PoseGrid grid_;
   std::size_t written_ = 0;
+  PoseMapsWriter maps_;  // per case: the three float maps, then status
   std::vector<std::vector<double>> peak_;  // [case][flat]
 };
 

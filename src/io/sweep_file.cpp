@@ -94,7 +94,7 @@ void for_each_row_piece(const PoseGrid& g, std::size_t first, std::size_t count,
 }
 
 SweepWriter::SweepWriter(h5::File& file, PoseGrid grid, std::size_t triangles, bool fields)
-    : file_(file), grid_(std::move(grid)), triangles_(triangles), fields_(fields) {
+    : file_(file), grid_(std::move(grid)), triangles_(triangles), fields_(fields), maps_(file, grid_) {
   if (grid_.rank() == 0) throw IoError("sweep writer: a grid without axes");
   if (const GridAxis* a = grid_.axis(Motion::anterior_deg)) anterior_ = a->values;
   if (const GridAxis* l = grid_.axis(Motion::lateral_deg)) lateral_ = l->values;
@@ -107,9 +107,14 @@ SweepWriter::SweepWriter(h5::File& file, PoseGrid grid, std::size_t triangles, b
   const std::size_t rank = dims.size();
   const hsize last = std::max<hsize>(dims.back(), 1);
   const h5::Storage storage = sweep_storage(grid_);
-  for (const Quantity& q : kFloat) file_.create_f64(at(q.name), dims, q.units, storage);
+  for (const Quantity& q : kFloat) {
+    file_.create_f64(at(q.name), dims, q.units, storage);
+    maps_.add_f64(at(q.name));
+  }
   file_.create_i32("/sweep/iterations", dims, "1", storage);
+  maps_.add_i32("/sweep/iterations");
   file_.create_i32("/sweep/status", dims, "", storage);
+  maps_.add_i32("/sweep/status");
   file_.set_attr("/sweep/status", "names", solve_status_names());
   if (fields_) {
     // A chunk of (1, .., k, m) under 512 KiB stays inside HDF5's default 1 MiB chunk cache, so
@@ -153,23 +158,18 @@ void SweepWriter::write_chunk(const SweepChunk& chunk) {
     status_[flat] = static_cast<std::int32_t>(o.status);
     if (o.status != SolveStatus::ok) ++failed_;
   }
-  // A chunk spans whole or partial rows of the last axis: one hyperslab per row piece.
-  for_each_row_piece(grid_, chunk.first_pose, count,
-                     [&](const std::vector<hsize>& offset, const std::vector<hsize>& extent,
-                         std::size_t i, std::size_t len) {
-    std::vector<double> values(len);
-    for (std::size_t q = 0; q < std::size(kFloat); ++q) {
-      for (std::size_t j = 0; j < len; ++j) values[j] = value_of(chunk.outcomes[i + j], q);
-      file_.write_slab(at(kFloat[q].name), values, offset, extent);
-    }
-    std::vector<std::int32_t> iterations(len), status(len);
-    for (std::size_t j = 0; j < len; ++j) {
-      iterations[j] = chunk.outcomes[i + j].iterations;
-      status[j] = static_cast<std::int32_t>(chunk.outcomes[i + j].status);
-    }
-    file_.write_slab("/sweep/iterations", iterations, offset, extent);
-    file_.write_slab("/sweep/status", status, offset, extent);
-    if (fields_) {
+  const std::size_t iterations_map = std::size(kFloat), status_map = iterations_map + 1;
+  for (const PoseOutcome& o : chunk.outcomes) {
+    for (std::size_t q = 0; q < std::size(kFloat); ++q) maps_.push(q, value_of(o, q));
+    maps_.push(iterations_map, static_cast<std::int32_t>(o.iterations));
+    maps_.push(status_map, static_cast<std::int32_t>(o.status));
+  }
+  maps_.commit(count);
+  // The pressure maps, one hyperslab per row piece (their chunks are k poses of one row).
+  if (fields_)
+    for_each_row_piece(grid_, chunk.first_pose, count,
+                       [&](const std::vector<hsize>& offset, const std::vector<hsize>& extent,
+                           std::size_t i, std::size_t len) {
       std::vector<float> p(
           chunk.pressure_mpa.begin() + static_cast<std::ptrdiff_t>(i * triangles_),
           chunk.pressure_mpa.begin() + static_cast<std::ptrdiff_t>((i + len) * triangles_));
@@ -182,8 +182,7 @@ void SweepWriter::write_chunk(const SweepChunk& chunk) {
       foffset.push_back(0);
       fextent.push_back(triangles_);
       file_.write_slab("/sweep/pressure_mpa", p, foffset, fextent);
-    }
-  });
+    });
   written_ += count;
 }
 

@@ -15,15 +15,17 @@
 #include "coxa/coverage.hpp"
 #include "coxa/coverage_limits.hpp"
 #include "io/hdf5_file.hpp"
+#include "io/pose_maps_writer.hpp"
 #include "coxa/optimum.hpp"
 #include "coxa/sweep.hpp"
 
 namespace coxa {
 
 // The per-pose datasets' layout of a grid, shared by every /sweep writer: their dimensions (the
-// grid's shape), their chunked, deflated storage, and the row pieces (hyperslabs along the last,
-// fastest axis) of the poses [first, first + count): write(offset, extent, i, len) for poses
-// first + i .. first + i + len - 1.
+// grid's shape), their chunked, deflated storage (whole rows of the last axis, about 8k values a
+// chunk: PoseMapsWriter fills them), and the row pieces (hyperslabs along the last, fastest axis)
+// of the poses [first, first + count): write(offset, extent, i, len) for poses
+// first + i .. first + i + len - 1 (the pressure maps' writes).
 std::vector<h5::hsize> sweep_dims(const PoseGrid& grid);
 h5::Storage sweep_storage(const PoseGrid& grid);
 using RowPieceWriter = std::function<void(const std::vector<h5::hsize>& offset,
@@ -74,6 +76,7 @@ class SweepWriter {
   std::size_t triangles_ = 0;
   bool fields_ = false;
   std::size_t written_ = 0, failed_ = 0;
+  PoseMapsWriter maps_;  // the per-pose datasets: kFloat's, then iterations and status
   std::vector<double> peak_, lce_;
   std::vector<Coverage> coverage_;
   std::vector<std::int32_t> status_;

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <map>
 
 #include "coxa/error.hpp"
 
@@ -103,6 +105,31 @@ std::vector<int> neighbourhood_offsets(const GridShape& s, const RobustRadius& r
   return out;
 }
 
+namespace {
+
+// The largest of line[c - w .. c + w] (clamped to the line) for every c, by a monotonic queue:
+// O(L) whatever w.
+void sliding_max(const std::vector<double>& line, int w, std::vector<double>& out,
+                 std::vector<std::size_t>& queue) {
+  const std::size_t L = line.size();
+  out.resize(L);
+  queue.resize(L);
+  std::size_t head = 0, tail = 0;  // queue[head, tail): indices of decreasing values
+  const auto W = static_cast<std::size_t>(w);
+  for (std::size_t x = 0; x < L + W; ++x) {
+    if (x < L) {
+      while (tail > head && line[queue[tail - 1]] <= line[x]) --tail;
+      queue[tail++] = x;
+    }
+    if (x < W) continue;
+    const std::size_t c = x - W;  // the window [c - w, c + w] ends at x (or the line's end)
+    while (queue[head] + W < c) ++head;
+    out[c] = line[queue[head]];
+  }
+}
+
+}  // namespace
+
 RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
                             const std::vector<double>& objective,
                             const std::vector<std::int32_t>& status) {
@@ -113,11 +140,8 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
                                   objective.size(), status.size(), n_poses));
   const std::vector<int> offsets = neighbourhood_offsets(s, r);
   const std::size_t count = n ? offsets.size() / n : 1;
-  std::vector<std::ptrdiff_t> stride(n, 1), delta(count, 0);
-  for (std::size_t i = n; i-- > 1;)
-    stride[i - 1] = stride[i] * static_cast<std::ptrdiff_t>(s.extent[i]);
-  for (std::size_t o = 0; o < count; ++o)
-    for (std::size_t i = 0; i < n; ++i) delta[o] += offsets[o * n + i] * stride[i];
+  std::vector<std::size_t> stride(n, 1);
+  for (std::size_t i = n; i-- > 1;) stride[i - 1] = stride[i] * s.extent[i];
   std::vector<int> m(n);
   for (std::size_t i = 0; i < n; ++i) m[i] = half_width(s, r, i);
 
@@ -130,35 +154,77 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
 
   RobustMap map;
   map.neighbours = count;
-  map.worst_mpa.assign(n_poses, -inf);
   map.eligible.assign(n_poses, 0);
-  std::vector<std::size_t> idx(n, 0);  // the multi-index of p, advanced with p
-  for (std::size_t p = 0; p < n_poses; ++p) {
-    bool inside = true;
-    for (std::size_t i = 0; i < n; ++i)
-      inside = inside && static_cast<int>(idx[i]) >= m[i] &&
-               static_cast<int>(idx[i]) + m[i] < static_cast<int>(s.extent[i]);
-    double worst = -inf;
-    if (inside) {
-      // The hot loop (all but a border of m_i poses): no bounds checks needed.
-      const double* base = value.data() + p;
-      for (std::size_t o = 0; o < count; ++o) worst = std::max(worst, base[delta[o]]);
-    } else {
-      for (std::size_t o = 0; o < count; ++o) {
-        bool in_grid = true;
-        for (std::size_t i = 0; i < n && in_grid; ++i) {
-          const long q = static_cast<long>(idx[i]) + offsets[o * n + i];
-          in_grid = q >= 0 && q < static_cast<long>(s.extent[i]);
-        }
-        if (in_grid) worst = std::max(worst, value[static_cast<std::size_t>(
-                                                 static_cast<std::ptrdiff_t>(p) + delta[o])]);
+  {
+    std::vector<std::size_t> idx(n, 0);  // the multi-index of p, advanced with p
+    for (std::size_t p = 0; p < n_poses; ++p) {
+      bool inside = true;
+      for (std::size_t i = 0; i < n; ++i)
+        inside = inside && static_cast<int>(idx[i]) >= m[i] &&
+                 static_cast<int>(idx[i]) + m[i] < static_cast<int>(s.extent[i]);
+      map.eligible[p] = inside ? 1 : 0;
+      for (std::size_t i = n; i-- > 0;) {
+        if (++idx[i] < s.extent[i]) break;
+        idx[i] = 0;
       }
     }
-    map.worst_mpa[p] = worst;
-    map.eligible[p] = inside ? 1 : 0;
-    for (std::size_t i = n; i-- > 0;) {
-      if (++idx[i] < s.extent[i]) break;
-      idx[i] = 0;
+  }
+  if (n == 0) {
+    map.worst_mpa = value;
+    return map;
+  }
+
+  // The neighbourhood as lines along one axis a (the widest): for fixed offsets on the other
+  // axes the ellipsoid's offsets along a are one run [-w, w] (it is convex and symmetric). So the
+  // worst case is, over those other-axis offsets, the maximum of a sliding maximum of
+  // half-width w along a: the same values maxed as over the offset list, in
+  // O(poses x other-axis offsets) instead of O(poses x offsets) (a 1,001 x 1,001 grid at 4 deg:
+  // 161 lines instead of 20,000 offsets a pose). Max is exact, so the worst cases are the same.
+  std::size_t a = n - 1;
+  for (std::size_t i = 0; i < n; ++i)
+    if (m[i] > m[a]) a = i;
+  std::map<std::vector<int>, int> lines;  // other-axis offsets (axis a's entry 0) -> w
+  for (std::size_t o = 0; o < count; ++o) {
+    std::vector<int> key(offsets.begin() + static_cast<std::ptrdiff_t>(o * n),
+                         offsets.begin() + static_cast<std::ptrdiff_t>((o + 1) * n));
+    const int k = std::abs(key[a]);
+    key[a] = 0;
+    int& w = lines.emplace(key, 0).first->second;
+    w = std::max(w, k);
+  }
+  std::map<int, std::vector<std::vector<int>>> by_width;
+  for (const auto& [key, w] : lines) by_width[w].push_back(key);
+
+  const std::size_t L = s.extent[a], sa = stride[a];
+  // The line bases: every pose whose index along a is 0, with its multi-index.
+  std::vector<std::size_t> bases;
+  bases.reserve(n_poses / std::max<std::size_t>(L, 1));
+  for (std::size_t p = 0; p < n_poses; ++p)
+    if ((p / sa) % L == 0) bases.push_back(p);
+  map.worst_mpa.assign(n_poses, -inf);
+  std::vector<double> slid(n_poses), line(L), out;
+  std::vector<std::size_t> queue;
+  for (const auto& [w, keys] : by_width) {
+    for (std::size_t b : bases) {
+      for (std::size_t x = 0; x < L; ++x) line[x] = value[b + x * sa];
+      sliding_max(line, w, out, queue);
+      for (std::size_t x = 0; x < L; ++x) slid[b + x * sa] = out[x];
+    }
+    for (const std::vector<int>& key : keys) {
+      std::ptrdiff_t delta = 0;
+      for (std::size_t i = 0; i < n; ++i) delta += key[i] * static_cast<std::ptrdiff_t>(stride[i]);
+      for (std::size_t b : bases) {
+        bool in_grid = true;  // the line shifted by the other-axis offsets stays in the grid
+        for (std::size_t i = 0; i < n && in_grid; ++i) {
+          if (i == a || key[i] == 0) continue;
+          const long q = static_cast<long>((b / stride[i]) % s.extent[i]) + key[i];
+          in_grid = q >= 0 && q < static_cast<long>(s.extent[i]);
+        }
+        if (!in_grid) continue;
+        const double* from = slid.data() + static_cast<std::ptrdiff_t>(b) + delta;
+        double* to = map.worst_mpa.data() + b;
+        for (std::size_t x = 0; x < L; ++x) to[x * sa] = std::max(to[x * sa], from[x * sa]);
+      }
     }
   }
   return map;
