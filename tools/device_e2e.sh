@@ -6,7 +6,7 @@
 # machine; then Nsight Compute on one launch of each coverage kernel. JSON and logs land in
 # $OUT/e2e.tar.gz (packed after each stage, so a cut-off call still returns what it did).
 # Usage: tools/device_e2e.sh "CUDA_POSES" "CPU_POSES" [NCU_POSES]
-#   e.g. tools/device_e2e.sh "10000 100000 1000000" "10000 100000" 10000
+#   e.g. tools/device_e2e.sh "10000 100000 1000000" "10000 100000" 10000 (either list may be "")
 # COXA_E2E_POLICIES: the coverage policies to time (default: every one, kernel_policies.hpp).
 set -uo pipefail
 cuda_poses=$1; cpu_poses=$2; ncu_poses=${3:-}
@@ -26,10 +26,15 @@ run() {  # name, then the command: its JSON to $W/logs/name.json, stderr to name
   cat "$W/logs/$name.json"
   publish
 }
+# One run per size, each published as it ends (a call cut off keeps the sizes it finished).
 for p in $policies; do
-  COXA_CUDA_COVERAGE_POLICY=$p run "e2e_cuda_$p" bench/bench_sweep_e2e.sh "$coxa" "$W/work" cuda "$cuda_poses" medium
+  for n in $cuda_poses; do
+    COXA_CUDA_COVERAGE_POLICY=$p run "e2e_cuda_${p}_$n" bench/bench_sweep_e2e.sh "$coxa" "$W/work" cuda "$n" medium
+  done
 done
-[ -n "$cpu_poses" ] && run e2e_cpu bench/bench_sweep_e2e.sh "$coxa" "$W/work" cpu "$cpu_poses" medium
+for n in $cpu_poses; do
+  run "e2e_cpu_$n" bench/bench_sweep_e2e.sh "$coxa" "$W/work" cpu "$n" medium
+done
 if [ -n "$ncu_poses" ]; then
   model=$(ls "$W"/work/model-*.h5 | head -1)
   n=$(awk -v p="$ncu_poses" 'BEGIN { print int(sqrt(p) + 0.5) }')
