@@ -35,32 +35,23 @@ namespace {
 // host's chunk (which bounds the memory of the maps when they are asked for).
 constexpr std::size_t kMinDeviceChunk = 1 << 17;
 
-// COXA_CUDA_KERNEL_POLICY picks a kernel policy by name (kernels/kernel_policies.hpp) for
-// benchmarks and tests; unset, the chosen one (the measured winner).
-int kernel_policy() {
-  const char* env = std::getenv("COXA_CUDA_KERNEL_POLICY");
-  if (!env || !*env) return cuda::chosen_policy();
-  const int p = cuda::policy_index(env);
+// A policy by the name in `env` (COXA_CUDA_KERNEL_POLICY, COXA_CUDA_COVERAGE_POLICY), for
+// benchmarks and tests; unset, the table's chosen one (the measured winner).
+template <class Row, std::size_t N>
+int policy_from_env(const char* env, const Row (&table)[N]) {
+  const char* value = std::getenv(env);
+  if (!value || !*value) return cuda::chosen_in(table);
+  const int p = cuda::index_in(table, value);
   if (p < 0) {
     std::string known;  // from the one table of policies
-    for (const cuda::KernelPolicy& k : cuda::kKernelPolicies) known += (known.empty() ? "" : ", ") + std::string(k.name);
-    throw ConfigError(fmt::format("COXA_CUDA_KERNEL_POLICY = '{}'; expected one of {}", env, known));
+    for (const Row& k : table) known += (known.empty() ? "" : ", ") + std::string(k.name);
+    throw ConfigError(fmt::format("{} = '{}'; expected one of {}", env, value, known));
   }
   return p;
 }
 
-// COXA_CUDA_COVERAGE_POLICY picks the coverage kernel's policy by name (kCoveragePolicies).
-int coverage_policy() {
-  const char* env = std::getenv("COXA_CUDA_COVERAGE_POLICY");
-  if (!env || !*env) return cuda::chosen_coverage_policy();
-  const int p = cuda::coverage_policy_index(env);
-  if (p < 0) {
-    std::string known;
-    for (const cuda::CoveragePolicy& k : cuda::kCoveragePolicies) known += (known.empty() ? "" : ", ") + std::string(k.name);
-    throw ConfigError(fmt::format("COXA_CUDA_COVERAGE_POLICY = '{}'; expected one of {}", env, known));
-  }
-  return p;
-}
+int kernel_policy() { return policy_from_env("COXA_CUDA_KERNEL_POLICY", cuda::kKernelPolicies); }
+int coverage_policy() { return policy_from_env("COXA_CUDA_COVERAGE_POLICY", cuda::kCoveragePolicies); }
 
 // Two slots (double buffering) of one DeviceSweep per GPU; a chunk is split evenly over the GPUs.
 class CudaPoseSolver final : public PoseSolver {

@@ -28,6 +28,20 @@ struct KernelPolicy {
 
 inline constexpr int kThreadsPerBlock = 128;
 
+// Index of a policy table's chosen (default) row, and of a row by name (-1 if none has it).
+template <class Row, std::size_t N>
+constexpr int chosen_in(const Row (&table)[N]) {
+  for (std::size_t i = 0; i < N; ++i)
+    if (table[i].role == PolicyRole::chosen) return static_cast<int>(i);
+  return -1;
+}
+template <class Row, std::size_t N>
+constexpr int index_in(const Row (&table)[N], std::string_view name) {
+  for (std::size_t i = 0; i < N; ++i)
+    if (name == table[i].name) return static_cast<int>(i);
+  return -1;
+}
+
 inline constexpr KernelPolicy kKernelPolicies[] = {
     {"per_thread", PolicyRole::reference, 4, false, 4},
     {"lockstep", PolicyRole::chosen, 12, true, 4},
@@ -36,17 +50,8 @@ inline constexpr KernelPolicy kKernelPolicies[] = {
 };
 inline constexpr int kPolicyCount = static_cast<int>(sizeof(kKernelPolicies) / sizeof(kKernelPolicies[0]));
 
-// Index of the chosen (default) policy, and of a policy by name (-1 if none has it).
-constexpr int chosen_policy() {
-  for (int i = 0; i < kPolicyCount; ++i)
-    if (kKernelPolicies[i].role == PolicyRole::chosen) return i;
-  return -1;
-}
-constexpr int policy_index(std::string_view name) {
-  for (int i = 0; i < kPolicyCount; ++i)
-    if (name == kKernelPolicies[i].name) return i;
-  return -1;
-}
+constexpr int chosen_policy() { return chosen_in(kKernelPolicies); }
+constexpr int policy_index(std::string_view name) { return index_in(kKernelPolicies, name); }
 static_assert(chosen_policy() >= 0, "one policy must be the chosen default");
 
 // The coverage kernel's policies (coverage_device.cu), under the same rule as the pose kernel's:
@@ -70,16 +75,8 @@ inline constexpr CoveragePolicy kCoveragePolicies[] = {
 };
 inline constexpr int kCoveragePolicyCount = static_cast<int>(sizeof(kCoveragePolicies) / sizeof(kCoveragePolicies[0]));
 
-constexpr int chosen_coverage_policy() {
-  for (int i = 0; i < kCoveragePolicyCount; ++i)
-    if (kCoveragePolicies[i].role == PolicyRole::chosen) return i;
-  return -1;
-}
-constexpr int coverage_policy_index(std::string_view name) {
-  for (int i = 0; i < kCoveragePolicyCount; ++i)
-    if (name == kCoveragePolicies[i].name) return i;
-  return -1;
-}
+constexpr int chosen_coverage_policy() { return chosen_in(kCoveragePolicies); }
+constexpr int coverage_policy_index(std::string_view name) { return index_in(kCoveragePolicies, name); }
 static_assert(chosen_coverage_policy() >= 0, "one coverage policy must be the chosen default");
 
 inline const char* role_name(PolicyRole r) {
