@@ -6,12 +6,15 @@
 #include "osteotomy/fragment_clearance.hpp"
 #include "pose/pose_coverage_view.hpp"
 #include "pose/sweep_tables.hpp"
+#include "sweep/parallel_for.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "coxa/error.hpp"
 #include "coxa/geometry.hpp"
@@ -30,6 +33,28 @@ constexpr double kMaxCalibrationPct = 5.0;
 static_assert(detail::coverage_deg_per_rad == deg_per_rad);
 
 detail::Vec3 to_vec3(const Eigen::Vector3d& d) { return {d.x(), d.y(), d.z()}; }
+
+// Fills both maps bin by bin, depths(it, ip) -> {fixed, fragment}, the rows of theta spread over
+// the cores (each bin's ray is independent, so the maps are the same on any number of threads:
+// the setup of every sweep waits on this); returns the bins with a fragment depth.
+template <typename Depths>
+std::int64_t fill_maps(std::int64_t n_theta, std::int64_t n_phi, std::vector<float>& fixed,
+                       std::vector<float>& fragment, const Depths& depths) {
+  std::vector<std::int64_t> hits(static_cast<std::size_t>(n_theta), 0);
+  sweep::parallel_for(static_cast<std::size_t>(n_theta), 0, [&](std::size_t row) {
+    const auto it = static_cast<std::int64_t>(row);
+    for (std::int64_t ip = 0; ip < n_phi; ++ip) {
+      const auto b = static_cast<std::size_t>(it * n_phi + ip);
+      const auto [f, g] = depths(it, ip);
+      fixed[b] = f;
+      fragment[b] = g;
+      hits[row] += g > 0;
+    }
+  });
+  std::int64_t total = 0;
+  for (std::int64_t h : hits) total += h;
+  return total;
+}
 
 
 }  // namespace
@@ -78,30 +103,23 @@ PoseCoverage::PoseCoverage(const JointModel& model, const LabelVolume& labels,
                r_hi = head_radius_ + max_gap_ + 3.0;
   const double step = 0.3 * g.spacing_mm.minCoeff();
   const int n_steps = static_cast<int>(std::ceil((r_hi - r_lo) / step)) + 1;
-  std::int64_t fragment_hits = 0;
-  for (std::int64_t it = 0; it < n_theta_; ++it) {
-    for (std::int64_t ip = 0; ip < n_phi_; ++ip) {
-      const Eigen::Vector3d d = bin_direction(it, ip);
-      const Eigen::Vector3d a =
-          (g.direction.transpose() * (hip_to_lps * d)).cwiseQuotient(g.spacing_mm);
-      float r_fixed = -1.0f, r_fragment = -1.0f;
-      for (int s = 0; s < n_steps && (r_fixed < 0 || r_fragment < 0); ++s) {
-        const double r = r_lo + s * step;
-        const Eigen::Vector3d x = x0 + r * a;
-        const auto i = static_cast<std::int64_t>(std::lround(x.x())),
-                   j = static_cast<std::int64_t>(std::lround(x.y())),
-                   k = static_cast<std::int64_t>(std::lround(x.z()));
-        if (!g.inside(i, j, k)) continue;
-        const std::uint8_t l = labels.data[static_cast<std::size_t>(g.index(i, j, k))];
-        if (l == label_pelvis && r_fixed < 0) r_fixed = static_cast<float>(r);
-        if (l == label_fragment && r_fragment < 0) r_fragment = static_cast<float>(r);
-      }
-      const auto b = static_cast<std::size_t>(it * n_phi_ + ip);
-      fixed_[b] = r_fixed;
-      fragment_[b] = r_fragment;
-      fragment_hits += r_fragment > 0;
+  const std::int64_t fragment_hits = fill_maps(n_theta_, n_phi_, fixed_, fragment_, [&](std::int64_t it, std::int64_t ip) {
+    const Eigen::Vector3d d = bin_direction(it, ip);
+    const Eigen::Vector3d a = (g.direction.transpose() * (hip_to_lps * d)).cwiseQuotient(g.spacing_mm);
+    float r_fixed = -1.0f, r_fragment = -1.0f;
+    for (int s = 0; s < n_steps && (r_fixed < 0 || r_fragment < 0); ++s) {
+      const double r = r_lo + s * step;
+      const Eigen::Vector3d x = x0 + r * a;
+      const auto i = static_cast<std::int64_t>(std::lround(x.x())),
+                 j = static_cast<std::int64_t>(std::lround(x.y())),
+                 k = static_cast<std::int64_t>(std::lround(x.z()));
+      if (!g.inside(i, j, k)) continue;
+      const std::uint8_t l = labels.data[static_cast<std::size_t>(g.index(i, j, k))];
+      if (l == label_pelvis && r_fixed < 0) r_fixed = static_cast<float>(r);
+      if (l == label_fragment && r_fragment < 0) r_fragment = static_cast<float>(r);
     }
-  }
+    return std::pair<float, float>{r_fixed, r_fragment};
+  });
   finish_maps(fragment_hits, "no fragment voxel (label 3) faces the femoral head: pass the label "
                              "volume after cut_fragment");
 
@@ -146,16 +164,11 @@ PoseCoverage::PoseCoverage(const JointModel& model, const Fragment& fragment,
         .triangles.push_back(surface.triangles[t]);
   const Eigen::Vector3d c = model.head_center_mm;
   const DirectionalIndex fixed_index(fixed_part, c), fragment_index(fragment_part, c);
-  std::int64_t fragment_hits = 0;
-  for (std::int64_t it = 0; it < n_theta_; ++it) {
-    for (std::int64_t ip = 0; ip < n_phi_; ++ip) {
-      const Eigen::Vector3d d = bin_direction(it, ip);
-      const auto b = static_cast<std::size_t>(it * n_phi_ + ip);
-      fixed_[b] = static_cast<float>(detail::mesh_depth(fixed_index, c, d));
-      fragment_[b] = static_cast<float>(detail::mesh_depth(fragment_index, c, d));
-      fragment_hits += fragment_[b] > 0;
-    }
-  }
+  const std::int64_t fragment_hits = fill_maps(n_theta_, n_phi_, fixed_, fragment_, [&](std::int64_t it, std::int64_t ip) {
+    const Eigen::Vector3d d = bin_direction(it, ip);
+    return std::pair<float, float>{static_cast<float>(detail::mesh_depth(fixed_index, c, d)),
+                                   static_cast<float>(detail::mesh_depth(fragment_index, c, d))};
+  });
   finish_maps(fragment_hits, "no triangle of the fragment's pelvis surface faces the femoral head");
   // No calibration (offset_ stays zero): see the header.
 }
