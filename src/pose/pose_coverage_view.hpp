@@ -1,7 +1,7 @@
 // Coverage per fragment pose from PoseCoverage's two spherical depth maps (the method:
 // include/coxa/pose_coverage.hpp), written once for host and device (COXA_HD): PoseCoverage::at
 // runs these functions on the host, the coverage kernel (kernels/coverage_device.cu) on the
-// GPU, one thread per pose, over the same data by pointer (PoseCoverageView, host or device
+// GPU, one warp or one thread per pose (kCoveragePolicies), over the same data by pointer (PoseCoverageView, host or device
 // pointers). The pose is the rotation (row-major 3x3) and translation the pose kernels receive
 // (pose_transform, kernels/sweep_device.hpp kPoseDoubles).
 #pragma once
