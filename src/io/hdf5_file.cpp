@@ -698,6 +698,17 @@ std::string class_name(hid_t type) {
 template <typename T>
 Array<T> read_bounded_integers(const File& file, hid_t fid, const std::string& path) {
   OpenDataset d = open_dataset(file, fid, path);
+  // A dataset stored as T's own integer type (size and sign) holds no value outside T's range:
+  // read it as T, without the int64 copy and its check (a CT's label volume is tens of MB, which
+  // the copy made eight times larger: the sweep's setup spent a third of its time here).
+  if (H5Tget_class(d.type.get()) == H5T_INTEGER && H5Tget_size(d.type.get()) == sizeof(T) &&
+      (H5Tget_sign(d.type.get()) == H5T_SGN_2) == std::numeric_limits<T>::is_signed) {
+    Array<T> same{std::vector<T>(d.count), d.dims};
+    if (d.count > 0 &&
+        H5Dread(d.ds.get(), TypeOf<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, same.data.data()) < 0)
+      read_error(file.path(), "dataset " + quoted(path) + " cannot be read");
+    return same;
+  }
   auto values = read_integers(d.type.get(), d.count, [&](hid_t mem, void* buf) {
     return H5Dread(d.ds.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf);
   });

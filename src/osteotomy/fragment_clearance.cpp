@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "coxa/units.hpp"
+#include "sweep/parallel_for.hpp"
 
 namespace coxa::detail {
 
@@ -28,7 +29,11 @@ std::vector<float> fragment_clearance_deg(const std::vector<float>& fragment, st
 
   const double slop_deg = rad_to_deg(0.5 * std::numbers::sqrt2 * bin_rad) + kLookupMarginDeg;
   std::vector<float> clearance(grid.size());
-  for (std::size_t e = 0; e < grid.size(); ++e) {
+  // Each cell's search is independent: blocks of cells over every core (the sweep's setup waits
+  // on this), the same clearances on any number of threads.
+  constexpr std::size_t kBlock = 256;
+  sweep::parallel_for((grid.size() + kBlock - 1) / kBlock, 0, [&](std::size_t block) {
+  for (std::size_t e = block * kBlock; e < std::min(grid.size(), (block + 1) * kBlock); ++e) {
     const Vec3 d = grid.dir(e);
     const double theta = std::acos(std::clamp(d.z, -1.0, 1.0));
     double phi = std::atan2(d.y, d.x);
@@ -64,6 +69,7 @@ std::vector<float> fragment_clearance_deg(const std::vector<float>& fragment, st
     }
     clearance[e] = static_cast<float>(std::max(0.0, rad_to_deg(best) - slop_deg));
   }
+  });
   return clearance;
 }
 
