@@ -149,6 +149,7 @@ void SweepWriter::write_chunk(const SweepChunk& chunk) {
       count * (256 + (fields_ ? triangles_ * sizeof(float) : 0));
   require_free_bytes(file_.path(), chunk_bytes,
                      fmt::format("poses {}..{} of the sweep file", chunk.first_pose, chunk.first_pose + count));
+  const std::size_t iterations_map = std::size(kFloat), status_map = iterations_map + 1;
   for (std::size_t i = 0; i < count; ++i) {
     const PoseOutcome& o = chunk.outcomes[i];
     const std::size_t flat = chunk.first_pose + i;
@@ -157,9 +158,6 @@ void SweepWriter::write_chunk(const SweepChunk& chunk) {
     coverage_[flat] = o.coverage;
     status_[flat] = static_cast<std::int32_t>(o.status);
     if (o.status != SolveStatus::ok) ++failed_;
-  }
-  const std::size_t iterations_map = std::size(kFloat), status_map = iterations_map + 1;
-  for (const PoseOutcome& o : chunk.outcomes) {
     for (std::size_t q = 0; q < std::size(kFloat); ++q) maps_.push(q, value_of(o, q));
     maps_.push(iterations_map, static_cast<std::int32_t>(o.iterations));
     maps_.push(status_map, static_cast<std::int32_t>(o.status));
