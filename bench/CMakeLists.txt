@@ -37,7 +37,7 @@ if(COXA_BUILD_TESTS)
   add_bench_smoke(sweep coxa_bench_sweep BM_Sweep/13/0/1/8)
   add_bench_smoke(pose_stages coxa_bench_pose_stages BM_PoseStages/13/2)
   add_bench_smoke(pose_coverage coxa_bench_pose_coverage BM_PoseCoverageAt/5/2/0)
-  add_bench_smoke(robust_optimum coxa_bench_robust_optimum BM_RobustOptimum/11/3/4/1000)
+  add_bench_smoke(robust_optimum coxa_bench_robust_optimum BM_RobustOptimum/11/3/4/1000/0)
   add_bench_smoke(prepare_ct coxa_bench_prepare_ct BM_PrepareCt/128/112)
   # The end-to-end sweep (the user's command) at its smoke size: a small phantom, 100 poses.
   add_test(NAME bench_smoke_sweep_e2e

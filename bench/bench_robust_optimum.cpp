@@ -1,7 +1,7 @@
 // The robust optimum's worst-case map and choice (robust_worst_case + find_robust_optimum) over
 // a grid of anterior x lateral x axial rotations, in nanoseconds per pose and per
 // (pose, neighbour) pair. Args: poses per anterior/lateral side, axial values, radius in deg,
-// the step in millidegrees. The size is 51/21/4/1000: -10..40 x -10..40 x -10..10 at 1 deg,
+// the step in millidegrees, threads (0: every core, robust_worst_case's default; 1: one). The size is 51/21/4/1000: -10..40 x -10..40 x -10..10 at 1 deg,
 // 54,621 poses, 257 neighbours a pose; 1001/1/4/50 is bench_sweep_e2e.sh's 1M-pose grid (0.05 deg,
 // 20,081 neighbours). BM_RobustOptimumOffsetList is the map by the offset list, every offset a
 // pose (what robust_worst_case did before its lines of sliding maxima), side by side.
@@ -58,7 +58,8 @@ void BM_RobustOptimum(benchmark::State& state) {
   const Case c = make_case(state);
   std::size_t neighbours = 0;
   for (auto _ : state) {
-    const coxa::RobustMap map = coxa::robust_worst_case(c.shape, c.radius, c.peak, c.status);
+    const coxa::RobustMap map =
+        coxa::robust_worst_case(c.shape, c.radius, c.peak, c.status, static_cast<int>(state.range(4)));
     const coxa::RobustOptimum best = coxa::find_robust_optimum(map, c.peak, c.status, nullptr);
     neighbours = map.neighbours;
     benchmark::DoNotOptimize(best.index);
@@ -66,9 +67,11 @@ void BM_RobustOptimum(benchmark::State& state) {
   report(state, c, neighbours);
 }
 BENCHMARK(BM_RobustOptimum)
-    ->Args({11, 3, 4, 1000})   // smoke
-    ->Args({51, 21, 4, 1000})  // the 54,621-pose grid
-    ->Args({1001, 1, 4, 50})   // the 1M-pose grid of bench_sweep_e2e.sh
+    ->Args({11, 3, 4, 1000, 0})   // smoke
+    ->Args({51, 21, 4, 1000, 1})  // the 54,621-pose grid, one thread and every core
+    ->Args({51, 21, 4, 1000, 0})
+    ->Args({1001, 1, 4, 50, 1})   // the 1M-pose grid of bench_sweep_e2e.sh
+    ->Args({1001, 1, 4, 50, 0})
     ->Unit(benchmark::kMillisecond);
 
 // The offset list, every neighbour of every interior pose (no edge handling: the timing only).

@@ -53,10 +53,11 @@ struct RobustMap {
   std::size_t neighbours = 0;  // poses in a full neighbourhood (itself included)
 };
 
-// objective and status are flat (shape.poses()); status 0 = ok (SolveStatus::ok).
+// objective and status are flat (shape.poses()); status 0 = ok (SolveStatus::ok). threads: how
+// many threads share the lines (0: every core); the map is the same to the bit for any count.
 RobustMap robust_worst_case(const GridShape& shape, const RobustRadius& radius,
                             const std::vector<double>& objective,
-                            const std::vector<std::int32_t>& status);
+                            const std::vector<std::int32_t>& status, int threads = 0);
 
 struct RobustOptimum {
   bool found = false;        // false: no admissible eligible pose has a finite worst case

@@ -7,9 +7,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <barrier>
 #include <map>
+#include <thread>
 
 #include "coxa/error.hpp"
+#include "sweep/parallel_for.hpp"
 
 namespace coxa {
 
@@ -132,7 +135,7 @@ void sliding_max(const std::vector<double>& line, int w, std::vector<double>& ou
 
 RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
                             const std::vector<double>& objective,
-                            const std::vector<std::int32_t>& status) {
+                            const std::vector<std::int32_t>& status, int threads) {
   const std::size_t n_poses = s.poses(), n = s.extent.size();
   if (objective.size() != n_poses || status.size() != n_poses)
     throw ConfigError(fmt::format("robust optimum: {} objectives and {} statuses for a grid of {} "
@@ -180,9 +183,10 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
   // half-width w along a: the same values maxed as over the offset list, in
   // O(poses x other-axis offsets) instead of O(poses x offsets) (a 1,001 x 1,001 grid at 4 deg:
   // 161 lines instead of 20,000 offsets a pose). Max is exact, so the worst cases are the same.
+  // Of the widest axes the last (the smallest stride): its lines are contiguous in memory.
   std::size_t a = n - 1;
   for (std::size_t i = 0; i < n; ++i)
-    if (m[i] > m[a]) a = i;
+    if (m[i] >= m[a]) a = i;
   std::map<std::vector<int>, int> lines;  // other-axis offsets (axis a's entry 0) -> w
   for (std::size_t o = 0; o < count; ++o) {
     std::vector<int> key(offsets.begin() + static_cast<std::ptrdiff_t>(o * n),
@@ -202,31 +206,59 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
   for (std::size_t p = 0; p < n_poses; ++p)
     if ((p / sa) % L == 0) bases.push_back(p);
   map.worst_mpa.assign(n_poses, -inf);
-  std::vector<double> slid(n_poses), line(L), out;
-  std::vector<std::size_t> queue;
-  for (const auto& [w, keys] : by_width) {
-    for (std::size_t b : bases) {
-      for (std::size_t x = 0; x < L; ++x) line[x] = value[b + x * sa];
-      sliding_max(line, w, out, queue);
-      for (std::size_t x = 0; x < L; ++x) slid[b + x * sa] = out[x];
-    }
-    for (const std::vector<int>& key : keys) {
-      std::ptrdiff_t delta = 0;
-      for (std::size_t i = 0; i < n; ++i) delta += key[i] * static_cast<std::ptrdiff_t>(stride[i]);
-      for (std::size_t b : bases) {
-        bool in_grid = true;  // the line shifted by the other-axis offsets stays in the grid
-        for (std::size_t i = 0; i < n && in_grid; ++i) {
-          if (i == a || key[i] == 0) continue;
-          const long q = static_cast<long>((b / stride[i]) % s.extent[i]) + key[i];
-          in_grid = q >= 0 && q < static_cast<long>(s.extent[i]);
-        }
-        if (!in_grid) continue;
-        const double* from = slid.data() + static_cast<std::ptrdiff_t>(b) + delta;
-        double* to = map.worst_mpa.data() + b;
-        for (std::size_t x = 0; x < L; ++x) to[x * sa] = std::max(to[x * sa], from[x * sa]);
+  std::vector<double> slid(n_poses);
+  // Lines are independent within each phase, so `threads` threads each take a slice of the
+  // bases: per width, every thread slides its lines, then (after a barrier: a shifted line is
+  // another thread's) maxes that width's shifted lines into its own lines of the map, and a
+  // second barrier guards `slid` before the next width rewrites it. Each map value takes the
+  // same maxima in the same order whatever the thread count, so the result is the same to the bit.
+  // Every buffer is allocated before the threads start: nothing in them throws.
+  const int workers = static_cast<int>(
+      std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(sweep::resolve_threads(threads)),
+                                                     bases.size())));
+  std::vector<std::vector<double>> lines_of(static_cast<std::size_t>(workers), std::vector<double>(L)),
+      outs_of(lines_of);
+  std::vector<std::vector<std::size_t>> queues_of(static_cast<std::size_t>(workers), std::vector<std::size_t>(L));
+  std::barrier sync(workers);
+  const auto work = [&](int t) {
+    const std::size_t lo = bases.size() * static_cast<std::size_t>(t) / static_cast<std::size_t>(workers);
+    const std::size_t hi = bases.size() * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(workers);
+    std::vector<double>& line = lines_of[static_cast<std::size_t>(t)];
+    std::vector<double>& out = outs_of[static_cast<std::size_t>(t)];
+    std::vector<std::size_t>& queue = queues_of[static_cast<std::size_t>(t)];
+    for (const auto& [w, keys] : by_width) {
+      for (std::size_t j = lo; j < hi; ++j) {
+        const std::size_t b = bases[j];
+        for (std::size_t x = 0; x < L; ++x) line[x] = value[b + x * sa];
+        sliding_max(line, w, out, queue);
+        for (std::size_t x = 0; x < L; ++x) slid[b + x * sa] = out[x];
       }
+      sync.arrive_and_wait();
+      for (const std::vector<int>& key : keys) {
+        std::ptrdiff_t delta = 0;
+        for (std::size_t i = 0; i < n; ++i) delta += key[i] * static_cast<std::ptrdiff_t>(stride[i]);
+        for (std::size_t j = lo; j < hi; ++j) {
+          const std::size_t b = bases[j];
+          bool in_grid = true;  // the line shifted by the other-axis offsets stays in the grid
+          for (std::size_t i = 0; i < n && in_grid; ++i) {
+            if (i == a || key[i] == 0) continue;
+            const long q = static_cast<long>((b / stride[i]) % s.extent[i]) + key[i];
+            in_grid = q >= 0 && q < static_cast<long>(s.extent[i]);
+          }
+          if (!in_grid) continue;
+          const double* from = slid.data() + static_cast<std::ptrdiff_t>(b) + delta;
+          double* to = map.worst_mpa.data() + b;
+          for (std::size_t x = 0; x < L; ++x) to[x * sa] = std::max(to[x * sa], from[x * sa]);
+        }
+      }
+      sync.arrive_and_wait();
     }
-  }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(workers - 1));
+  for (int t = 1; t < workers; ++t) pool.emplace_back(work, t);
+  work(0);
+  for (std::thread& th : pool) th.join();
   return map;
 }
 

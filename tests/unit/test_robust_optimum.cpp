@@ -164,7 +164,16 @@ TEST(RobustOptimum, NeighbourhoodAndWorstCaseMatchBruteForceOnRandomGrids) {
       full += within_radius(padded, r, centre, unflatten(padded, q)) ? 1 : 0;
     ASSERT_EQ(offset_set.size(), full) << "trial " << trial;
 
-    const RobustMap map = robust_worst_case(s, r, value, status);
+    // The lines are shared among threads: 1, 2 and 5 threads (more than some grids have lines)
+    // must each give the brute force's worst cases exactly.
+    const RobustMap map = robust_worst_case(s, r, value, status, 1);
+    for (int threads : {2, 5}) {
+      const RobustMap shared = robust_worst_case(s, r, value, status, threads);
+      ASSERT_EQ(shared.worst_mpa.size(), map.worst_mpa.size());
+      for (std::size_t p = 0; p < poses; ++p)
+        EXPECT_EQ(shared.worst_mpa[p], map.worst_mpa[p]) << "trial " << trial << " pose " << p << ", " << threads << " threads";
+      EXPECT_EQ(shared.eligible, map.eligible) << "trial " << trial;
+    }
     ASSERT_EQ(map.neighbours, full);
     for (std::size_t p = 0; p < poses; ++p) {
       const auto a = unflatten(s, p);
