@@ -16,6 +16,10 @@ endif()
 option(COXA_BUILD_TESTS "Build the test suite" ON)
 option(COXA_BUILD_BENCH "Build the benchmarks" ON)
 option(COXA_NATIVE "Optimise for the build machine's CPU (-march=native); OFF for binaries that must run on other CPUs" OFF)
+# With COXA_NATIVE off, an -march level every target CPU has (say x86-64-v3: AVX2 and FMA, what
+# tools/build_for_device.sh builds for the GPU hosts, so their CPU backend is not timed on SSE2
+# code); empty: the compiler's default (baseline x86-64).
+set(COXA_CPU_ARCH "" CACHE STRING "-march for a portable build (COXA_NATIVE OFF), e.g. x86-64-v3; empty: the default")
 
 # Sanitizers (docs/limits.md, "Fuzzing and sanitizers"). COXA_SANITIZE builds everything with
 # AddressSanitizer + UndefinedBehaviorSanitizer (the `asan` preset: the whole test suite).

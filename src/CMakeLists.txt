@@ -39,6 +39,8 @@ target_compile_definitions(coxa_model PUBLIC COXA_VERSION="${PROJECT_VERSION}"
 if(COXA_NATIVE)
   # CXX only: nvcc takes no -march (its host compiler flags go through -Xcompiler).
   target_compile_options(coxa_model PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=native>)
+elseif(COXA_CPU_ARCH)
+  target_compile_options(coxa_model PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-march=${COXA_CPU_ARCH}>)
 endif()
 
 file(GLOB COXA_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
