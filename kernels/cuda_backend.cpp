@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "coxa/backend.hpp"
@@ -53,12 +54,14 @@ int policy_from_env(const char* env, const Row (&table)[N]) {
 int kernel_policy() { return policy_from_env("COXA_CUDA_KERNEL_POLICY", cuda::kKernelPolicies); }
 int coverage_policy() { return policy_from_env("COXA_CUDA_COVERAGE_POLICY", cuda::kCoveragePolicies); }
 
-// Two slots (double buffering) of one DeviceSweep per GPU; a chunk is split evenly over the GPUs.
+// Two slots (double buffering) of one DeviceSweep per part; a chunk is split evenly over the
+// parts, part g on GPU devices[g] (every visible GPU once; a test may name one GPU several times,
+// so the split and the merge run on a machine with one).
 class CudaPoseSolver final : public PoseSolver {
  public:
-  CudaPoseSolver(const SweepRequest& req, int gpus, std::size_t max_poses)
+  CudaPoseSolver(const SweepRequest& req, const std::vector<int>& devices, std::size_t max_poses)
       : tables_(build_sweep_tables(*req.model, req.fragment, req.params, req.joint_surface)),
-        gpus_(std::max(1, gpus)),
+        gpus_(static_cast<int>(devices.size())),
         per_gpu_((max_poses + static_cast<std::size_t>(gpus_) - 1) / static_cast<std::size_t>(gpus_)),
         m_(req.model->surface.size()),
         coverage_(req.coverage && req.device_coverage) {
@@ -67,7 +70,8 @@ class CudaPoseSolver final : public PoseSolver {
     const PoseTablesView host_view = tables_.view();
     for (auto& slot : slots_)
       for (int g = 0; g < gpus_; ++g)
-        slot.push_back(std::make_unique<cuda::DeviceSweep>(g, host_view, std::max<std::size_t>(1, per_gpu_),
+        slot.push_back(std::make_unique<cuda::DeviceSweep>(devices[static_cast<std::size_t>(g)], host_view,
+                                                           std::max<std::size_t>(1, per_gpu_),
                                                            req.fields, kernel_policy()));
     if (coverage_) {
       const PoseCoverageView maps = req.device_coverage->view();  // host pointers, copied per GPU
@@ -75,7 +79,7 @@ class CudaPoseSolver final : public PoseSolver {
       for (auto& slot : slots_)
         for (auto& d : slot) d->enable_coverage(maps, policy);
     }
-    spdlog::info("backend cuda: {} GPU(s), chunks of {} poses, {:.1f} MiB of device memory per GPU{}",
+    spdlog::info("backend cuda: {} part(s), chunks of {} poses, {:.1f} MiB of device memory per part{}",
                  gpus_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20),
                  coverage_ ? ", coverage per pose on the GPU" : "");
   }
@@ -129,10 +133,10 @@ class CudaPoseSolver final : public PoseSolver {
 
 class CudaBackend final : public Backend {
  public:
-  explicit CudaBackend(int threads)
-      : devices_(cuda::device_count()), threads_(sweep::resolve_threads(threads)) {
-    device_ = devices_ == 1 ? cuda::device_name(0)
-                            : fmt::format("{} x {}", devices_, cuda::device_name(0));
+  CudaBackend(int threads, std::vector<int> devices)
+      : devices_(std::move(devices)), threads_(sweep::resolve_threads(threads)) {
+    device_ = devices_.size() == 1 ? cuda::device_name(devices_[0])
+                                   : fmt::format("{} x {}", devices_.size(), cuda::device_name(devices_[0]));
   }
   std::string name() const override { return "cuda"; }
   std::string device() const override { return device_; }
@@ -145,7 +149,7 @@ class CudaBackend final : public Backend {
   }
 
  private:
-  int devices_;
+  std::vector<int> devices_;  // the GPU of each part of a chunk
   int threads_;
   std::string device_;
 };
@@ -166,7 +170,20 @@ std::unique_ptr<Backend> make_cuda_backend(int threads) {
   if (!cuda_device_present())
     throw BackendUnavailable("backend 'cuda' requested, but " + cuda_status_text() +
                              "; use --backend cpu or auto");
-  return std::make_unique<CudaBackend>(threads);
+  std::vector<int> every;
+  for (int g = 0; g < cuda::device_count(); ++g) every.push_back(g);
+  return std::make_unique<CudaBackend>(threads, every);
+}
+
+std::unique_ptr<Backend> make_cuda_backend_on(int threads, const std::vector<int>& devices) {
+  if (!cuda_device_present())
+    throw BackendUnavailable("backend 'cuda' requested, but " + cuda_status_text());
+  const int n = cuda::device_count();
+  if (devices.empty()) throw ConfigError("cuda backend: no GPU named; expected at least one device index");
+  for (int d : devices)
+    if (d < 0 || d >= n)
+      throw ConfigError(fmt::format("cuda backend: GPU {}; expected an index in [0, {})", d, n));
+  return std::make_unique<CudaBackend>(threads, devices);
 }
 
 }  // namespace coxa::detail

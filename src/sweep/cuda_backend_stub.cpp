@@ -12,6 +12,10 @@ std::unique_ptr<Backend> make_cuda_backend(int) {
       "rebuild with `cmake --preset cuda` on a machine with nvcc, or use --backend cpu");
 }
 
+std::unique_ptr<Backend> make_cuda_backend_on(int threads, const std::vector<int>&) {
+  return make_cuda_backend(threads);  // throws: no CUDA in this build
+}
+
 bool cuda_device_present() { return false; }
 
 std::string cuda_status_text() { return "this coxa was built without CUDA (COXA_WITH_CUDA=OFF)"; }

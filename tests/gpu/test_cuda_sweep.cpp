@@ -20,12 +20,14 @@
 
 #include "coxa/backend.hpp"
 #include "coxa/ct_prepare.hpp"
+#include "coxa/error.hpp"
 #include "coxa/phantom.hpp"
 #include "coxa/pose_coverage.hpp"
 #include "coxa/pose_grid.hpp"
 #include "coxa/sweep.hpp"
 #include "geometry/coverage_measures.hpp"
 #include "kernel_policies.hpp"
+#include "sweep/backend_detail.hpp"
 #include "test_support.hpp"
 
 namespace coxa {
@@ -310,31 +312,47 @@ TEST(CudaSweep, EveryPolicyEqualsCpuOnASixMotionGridWithThreeLoadCases) {
 // (LCE, ACE: one centre_edge_step_deg), a percentage by one area cell's weight, and the measures
 // built from the rim points (Tonnis, version, extrusion index) by what one step of the edge or one
 // bin of depth moves them (bounded here by 1 degree and 1 %). Everything else is equal to 1e-9.
+// The dysplastic CT phantom with its fragment and coverage maps, and a sweep request over a
+// 5-motion grid that measures coverage on the device (and counts the host's coverage calls).
+struct CoveragePhantom {
+  PhantomSpec spec = [] {
+    PhantomSpec p;
+    p.lce_deg = 10.0;
+    p.nx = p.ny = 176;
+    p.nz = 150;
+    return p;
+  }();
+  HuVolume ct = make_phantom(spec);
+  LabelVolume labels = make_phantom_labels(spec);  // this executable does not link the segmentation
+  JointModel model = prepare_from_ct(ct, labels, Side::right, JointSurfaceConfig{});
+  Fragment fragment = cut_fragment(model, &labels, cut_from_config(OsteotomyConfig{}, model));
+  PoseCoverage maps{model, labels, fragment, JointSurfaceConfig{}};
+  std::atomic<int> host_calls{0};
+
+  SweepRequest request() {
+    SweepRequest req;
+    req.model = &model;
+    req.fragment = fragment;
+    req.params = mechanics_params(Config{}, model);
+    req.coverage = [this](const Pose& p) {
+      ++host_calls;
+      return maps.at(p);
+    };
+    req.device_coverage = &maps;
+    req.grid = PoseGrid({{Motion::anterior_deg, {-10, 0, 12}}, {Motion::lateral_deg, {-5, 10, 25, 35}},
+                         {Motion::axial_deg, {-6, 0, 7}}, {Motion::medial_mm, {0, 2.5}},
+                         {Motion::distal_mm, {-1.5, 0}}});
+    req.chunk_poses = 50;  // several chunks through the two-slot pipeline
+    return req;
+  }
+};
+
 TEST(CudaSweep, CoverageFromTheDeviceEqualsTheHostsPoseByPose) {
   SKIP_WITHOUT_GPU();
-  PhantomSpec spec;
-  spec.lce_deg = 10.0;
-  spec.nx = spec.ny = 176;
-  spec.nz = 150;
-  const HuVolume ct = make_phantom(spec);
-  LabelVolume labels = make_phantom_labels(spec);  // this executable does not link the segmentation
-  const JointModel model = prepare_from_ct(ct, labels, Side::right, JointSurfaceConfig{});
-  const Fragment fragment = cut_fragment(model, &labels, cut_from_config(OsteotomyConfig{}, model));
-  const PoseCoverage maps(model, labels, fragment, JointSurfaceConfig{});
-  SweepRequest req;
-  req.model = &model;
-  req.fragment = fragment;
-  req.params = mechanics_params(Config{}, model);
-  std::atomic<int> host_calls{0};
-  req.coverage = [&](const Pose& p) {
-    ++host_calls;
-    return maps.at(p);
-  };
-  req.device_coverage = &maps;
-  req.grid = PoseGrid({{Motion::anterior_deg, {-10, 0, 12}}, {Motion::lateral_deg, {-5, 10, 25, 35}},
-                       {Motion::axial_deg, {-6, 0, 7}}, {Motion::medial_mm, {0, 2.5}},
-                       {Motion::distal_mm, {-1.5, 0}}});
-  req.chunk_poses = 50;  // several chunks through the two-slot pipeline
+  CoveragePhantom ph;
+  const PoseCoverage& maps = ph.maps;
+  std::atomic<int>& host_calls = ph.host_calls;
+  const SweepRequest req = ph.request();
   const std::size_t poses = req.grid.pose_count();
   const detail::CoverageGrid& g = detail::coverage_grid();
   double max_cell = 0;
@@ -394,6 +412,44 @@ TEST(CudaSweep, CoverageFromTheDeviceEqualsTheHostsPoseByPose) {
     std::printf("[ cuda ] coverage policies %s and %s: %d of %zu poses equal to the bit\n",
                 cuda::kCoveragePolicies[0].name, cuda::kCoveragePolicies[1].name, same, poses);
   }
+}
+
+// Several GPUs (deliver 6), run on one: each chunk split over three parts of GPU 0 (uneven
+// shares: 17, 17 and 16 of a 50-pose chunk; the last chunk shorter) gives what one part gives,
+// to the bit - status, passes, totals, device coverage and pressure maps - because every pose is
+// solved alone whatever its block-mates (a block's shared passes skip only tiles no pose needs).
+TEST(CudaSweep, ChunksSplitOverSeveralPartsEqualOnePart) {
+  SKIP_WITHOUT_GPU();
+  CoveragePhantom ph;
+  SweepRequest req = ph.request();
+  req.fields = true;  // the maps keep the 50-pose chunks (without them a GPU chunk is 131,072 poses)
+  const std::size_t poses = req.grid.pose_count(), m = ph.model.surface.size();
+  auto one = detail::make_cuda_backend_on(0, {0});
+  auto three = detail::make_cuda_backend_on(0, {0, 0, 0});
+  EXPECT_NE(three->device().find("3 x "), std::string::npos) << three->device();
+  const Collected a = run(*one, req), b = run(*three, req);
+  EXPECT_EQ(ph.host_calls.load(), 0) << "the driver measured coverage on the host";
+  ASSERT_EQ(a.outcomes.size(), poses);
+  ASSERT_EQ(b.outcomes.size(), poses);
+  ASSERT_EQ(a.fields.size(), poses * m);
+  ASSERT_EQ(b.fields.size(), poses * m);
+  EXPECT_GT(a.chunks, 2u);
+  int solved = 0;
+  for (std::size_t i = 0; i < poses; ++i) {
+    const PoseOutcome &x = a.outcomes[i], &y = b.outcomes[i];
+    EXPECT_EQ(x.status, y.status) << "pose " << i;
+    EXPECT_EQ(x.iterations, y.iterations) << "pose " << i;
+    solved += x.status == SolveStatus::ok;
+    // Bitwise (NaN where a pose failed or a measure is undefined: memcmp, not ==).
+    EXPECT_EQ(std::memcmp(&x.peak_pressure_mpa, &y.peak_pressure_mpa, sizeof(double)), 0) << "pose " << i;
+    EXPECT_EQ(std::memcmp(&x.mean_pressure_mpa, &y.mean_pressure_mpa, sizeof(double)), 0) << "pose " << i;
+    EXPECT_EQ(std::memcmp(&x.contact_area_mm2, &y.contact_area_mm2, sizeof(double)), 0) << "pose " << i;
+    EXPECT_EQ(std::memcmp(&x.coverage, &y.coverage, sizeof(Coverage)), 0) << "pose " << i;
+  }
+  EXPECT_GT(solved, static_cast<int>(poses) / 2);
+  EXPECT_EQ(std::memcmp(a.fields.data(), b.fields.data(), a.fields.size() * sizeof(float)), 0);
+  EXPECT_THROW(detail::make_cuda_backend_on(0, {}), ConfigError);
+  EXPECT_THROW(detail::make_cuda_backend_on(0, {0, 1 << 20}), ConfigError);
 }
 
 TEST(CudaSweep, AutoPicksTheGpuAndSaysSo) {
