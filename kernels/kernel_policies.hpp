@@ -45,10 +45,10 @@ constexpr int index_in(const Row (&table)[N], std::string_view name) {
 inline constexpr KernelPolicy kKernelPolicies[] = {
     {"per_thread", PolicyRole::reference, 4, false, 4},
     {"lockstep", PolicyRole::chosen, 12, true, 4},
-    // lockstep at 3 blocks per SM (13, retired untimed in d4062c0, back for its first timing):
-    // at 4 blocks ptxas spills 5.7 KB a thread around the tile loops (the 84 packed sums, the
-    // frame, the accumulators), so 168 registers may buy back more than 25 % less occupancy.
-    {"lockstep_3_blocks", PolicyRole::experimental, 13, true, 3},
+    // lockstep_3_blocks (13: lockstep at 3 blocks per SM, 168 registers, fewer spills) lost to
+    // lockstep at 1M poses on an H100 (1,161.8 against 1,015.5 ms, bench/RESULTS.md R10): the
+    // kernel is latency-bound with too few eligible warps, so fewer warps cost more than the
+    // spills they save. Deleted.
     // lockstep_tensor_core (15: lockstep at 3 blocks per SM, its weights pass on the FP64 tensor
     // cores) lost to lockstep at 1M poses on an H200 and was deleted (bench/RESULTS.md, R7).
 };
