@@ -61,17 +61,17 @@ class CudaPoseSolver final : public PoseSolver {
  public:
   CudaPoseSolver(const SweepRequest& req, const std::vector<int>& devices, std::size_t max_poses)
       : tables_(build_sweep_tables(*req.model, req.fragment, req.params, req.joint_surface)),
-        gpus_(static_cast<int>(devices.size())),
-        per_gpu_((max_poses + static_cast<std::size_t>(gpus_) - 1) / static_cast<std::size_t>(gpus_)),
+        parts_(static_cast<int>(devices.size())),
+        per_part_((max_poses + static_cast<std::size_t>(parts_) - 1) / static_cast<std::size_t>(parts_)),
         m_(req.model->surface.size()),
         coverage_(req.coverage && req.device_coverage) {
     if (req.formulation == "direct")
       spdlog::info("backend cuda: formulation 'direct' is the CPU reference; the GPU runs the fused per-pose code");
     const PoseTablesView host_view = tables_.view();
     for (auto& slot : slots_)
-      for (int g = 0; g < gpus_; ++g)
+      for (int g = 0; g < parts_; ++g)
         slot.push_back(std::make_unique<cuda::DeviceSweep>(devices[static_cast<std::size_t>(g)], host_view,
-                                                           std::max<std::size_t>(1, per_gpu_),
+                                                           std::max<std::size_t>(1, per_part_),
                                                            req.fields, kernel_policy()));
     if (coverage_) {
       const PoseCoverageView maps = req.device_coverage->view();  // host pointers, copied per GPU
@@ -80,7 +80,7 @@ class CudaPoseSolver final : public PoseSolver {
         for (auto& d : slot) d->enable_coverage(maps, policy);
     }
     spdlog::info("backend cuda: {} part(s), chunks of {} poses, {:.1f} MiB of device memory per part{}",
-                 gpus_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20),
+                 parts_, max_poses, 2.0 * static_cast<double>(slots_[0][0]->device_bytes()) / (1 << 20),
                  coverage_ ? ", coverage per pose on the GPU" : "");
   }
   int slots() const override { return 2; }
@@ -92,14 +92,14 @@ class CudaPoseSolver final : public PoseSolver {
     for (std::size_t i = 0; i < count; ++i)
       pose_transform(poses[i], pose_buffer_.data() + i * cuda::kPoseDoubles,
                      pose_buffer_.data() + i * cuda::kPoseDoubles + 9);
-    for (int g = 0; g < gpus_; ++g) {
+    for (int g = 0; g < parts_; ++g) {
       const auto [lo, hi] = share(g, count);
       slots_[s][static_cast<std::size_t>(g)]->launch(pose_buffer_.data() + lo * cuda::kPoseDoubles, hi - lo);
     }
   }
 
   void collect(int s, PoseOutcome* outcomes, float* fields) override {
-    for (int g = 0; g < gpus_; ++g) {
+    for (int g = 0; g < parts_; ++g) {
       cuda::DeviceSweep& d = *slots_[s][static_cast<std::size_t>(g)];
       d.wait();
       solve_s_ += d.kernel_ms() / 1e3;
@@ -115,17 +115,17 @@ class CudaPoseSolver final : public PoseSolver {
   double device_coverage_s() const override { return coverage_s_; }
 
  private:
-  // GPU g's poses [lo, hi) of a chunk of `count`.
+  // Part g's poses [lo, hi) of a chunk of `count`.
   std::pair<std::size_t, std::size_t> share(int g, std::size_t count) const {
-    const std::size_t lo = std::min(count, static_cast<std::size_t>(g) * per_gpu_);
-    return {lo, std::min(count, lo + per_gpu_)};
+    const std::size_t lo = std::min(count, static_cast<std::size_t>(g) * per_part_);
+    return {lo, std::min(count, lo + per_part_)};
   }
 
   SweepTables tables_;
-  int gpus_;
-  std::size_t per_gpu_, m_;
+  int parts_;
+  std::size_t per_part_, m_;
   bool coverage_;  // each pose's coverage from the GPU
-  std::vector<std::unique_ptr<cuda::DeviceSweep>> slots_[2];  // slots_[s][g]: slot s on GPU g
+  std::vector<std::unique_ptr<cuda::DeviceSweep>> slots_[2];  // slots_[s][g]: slot s of part g
   std::size_t counts_[2] = {0, 0};
   std::vector<double> pose_buffer_;
   double solve_s_ = 0, coverage_s_ = 0;  // the kernels' event times of the chunks collected

@@ -4,10 +4,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <barrier>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <barrier>
 #include <map>
 #include <thread>
 
@@ -200,7 +200,7 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
   for (const auto& [key, w] : lines) by_width[w].push_back(key);
 
   const std::size_t L = s.extent[a], sa = stride[a];
-  // The line bases: every pose whose index along a is 0, with its multi-index.
+  // The line bases: every pose whose index along a is 0.
   std::vector<std::size_t> bases;
   bases.reserve(n_poses / std::max<std::size_t>(L, 1));
   for (std::size_t p = 0; p < n_poses; ++p)
@@ -216,16 +216,17 @@ RobustMap robust_worst_case(const GridShape& s, const RobustRadius& r,
   const int workers = static_cast<int>(
       std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(sweep::resolve_threads(threads)),
                                                      bases.size())));
-  std::vector<std::vector<double>> lines_of(static_cast<std::size_t>(workers), std::vector<double>(L)),
-      outs_of(lines_of);
-  std::vector<std::vector<std::size_t>> queues_of(static_cast<std::size_t>(workers), std::vector<std::size_t>(L));
+  struct LineBuffers {  // one thread's line, its sliding maxima and the monotonic queue
+    std::vector<double> line, out;
+    std::vector<std::size_t> queue;
+  };
+  std::vector<LineBuffers> buffers(static_cast<std::size_t>(workers),
+                                   LineBuffers{std::vector<double>(L), std::vector<double>(L), std::vector<std::size_t>(L)});
   std::barrier sync(workers);
   const auto work = [&](int t) {
     const std::size_t lo = bases.size() * static_cast<std::size_t>(t) / static_cast<std::size_t>(workers);
     const std::size_t hi = bases.size() * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(workers);
-    std::vector<double>& line = lines_of[static_cast<std::size_t>(t)];
-    std::vector<double>& out = outs_of[static_cast<std::size_t>(t)];
-    std::vector<std::size_t>& queue = queues_of[static_cast<std::size_t>(t)];
+    auto& [line, out, queue] = buffers[static_cast<std::size_t>(t)];
     for (const auto& [w, keys] : by_width) {
       for (std::size_t j = lo; j < hi; ++j) {
         const std::size_t b = bases[j];
